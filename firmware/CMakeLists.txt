@@ -1,0 +1,27 @@
+# firmware/: the controller core and the vehicle model it is built on. Pure math: no heap after
+# construction, no exceptions, no RTTI, no OS calls. Applications (Linux process, bare-metal image)
+# sit in app/ and wire the core to hal/.
+
+# The error vocabulary shared by firmware/ and hal/.
+add_library(svfc_common INTERFACE)
+target_include_directories(svfc_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
+add_library(svfc::common ALIAS svfc_common)
+
+# The vehicle's force model and kinematics (header-only, templated on the scalar).
+add_library(svfc_model INTERFACE)
+target_include_directories(svfc_model INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/model/include)
+target_link_libraries(svfc_model INTERFACE Eigen3::Eigen svfc::common)
+add_library(svfc::model ALIAS svfc_model)
+
+# Compile flags every firmware translation unit gets: the embedded contract, checked on the host too.
+add_library(svfc_embedded_flags INTERFACE)
+target_compile_options(svfc_embedded_flags INTERFACE -fno-exceptions -fno-rtti)
+target_compile_definitions(svfc_embedded_flags INTERFACE EIGEN_NO_IO EIGEN_MAX_ALIGN_BYTES=16)
+
+# The controller core: observer, sliding mode, trigger, allocation, Controller.
+add_library(svfc_core STATIC
+  core/src/instantiate.cpp)
+target_include_directories(svfc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
+target_link_libraries(svfc_core PUBLIC svfc::model PRIVATE svfc_embedded_flags)
+svfc_warnings(svfc_core)
+add_library(svfc::core ALIAS svfc_core)

@@ -1,0 +1,1 @@
+// Explicit instantiations of the core templates for the board (float) and the host (double).

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages the project needs, only those missing (idempotent).
+# Usage: scripts/setup.sh [host|vm|cross|all]   (default: host)
+set -euo pipefail
+what="${1:-host}"
+host_pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libgtest-dev libgmock-dev
+           libbenchmark-dev libcli11-dev libtomlplusplus-dev python3-matplotlib valgrind)
+pkgs=("${host_pkgs[@]}")
+missing=()
+for p in "${pkgs[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all ${#pkgs[@]} packages present ($what)"
+fi

@@ -1,0 +1,33 @@
+# sim_host/: the host simulator. plant/ (model, RK4, actuators), config/ (keys, files), output/ (CSV,
+# JSON, traffic), runners/ (open loop, closed loop), app/ (the svsim command line).
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+
+add_library(svsim_plant STATIC plant/src/plant.cpp plant/src/actuators.cpp)
+target_include_directories(svsim_plant PUBLIC plant/include)
+target_link_libraries(svsim_plant PUBLIC svfc::model)
+svfc_warnings(svsim_plant)
+
+add_library(svsim_config STATIC config/src/sim_config.cpp)
+target_include_directories(svsim_config PUBLIC config/include)
+target_link_libraries(svsim_config PUBLIC svsim_plant svfc::core PRIVATE tomlplusplus::tomlplusplus)
+svfc_warnings(svsim_config)
+
+add_library(svsim_output STATIC output/src/csv.cpp)
+target_include_directories(svsim_output PUBLIC output/include)
+target_link_libraries(svsim_output PUBLIC svsim_plant)
+svfc_warnings(svsim_output)
+
+add_library(svsim_runners STATIC runners/src/open_loop.cpp)
+target_include_directories(svsim_runners PUBLIC runners/include)
+target_link_libraries(svsim_runners PUBLIC svsim_config PRIVATE svsim_output)
+svfc_warnings(svsim_runners)
+
+add_library(svsim_app STATIC app/src/commands.cpp)
+target_include_directories(svsim_app PUBLIC app/include)
+target_link_libraries(svsim_app PRIVATE svsim_runners svsim_config CLI11::CLI11)
+svfc_warnings(svsim_app)
+
+add_executable(svsim app/src/main.cpp)
+target_link_libraries(svsim PRIVATE svsim_app)
+svfc_warnings(svsim)

@@ -1,0 +1,4 @@
+// svsim entry point; the command line lives in commands.cpp so tests can drive it in-process.
+#include "svsim/app/commands.hpp"
+
+int main(int argc, char** argv) { return svsim::svsim_main(argc, argv); }

@@ -1,0 +1,49 @@
+// Actuator models between a commanded and an applied deflection, for the cavitator and four fins.
+// `ideal` is the paper's (applied at once, no limits); `servo` adds travel and slew-rate limits and a
+// first-order lag, per actuator.
+#pragma once
+
+#include <array>
+
+#include "svsim/plant/plant.hpp"
+
+namespace svsim {
+
+enum class ActuatorModel { ideal, servo };
+
+struct ServoParams {
+  double travel_rad;   ///< |deflection| limit.
+  double slew_rad_s;   ///< |rate| limit.
+  double lag_s;        ///< First-order time constant.
+};
+
+struct ActuatorConfig {
+  ActuatorModel model = ActuatorModel::ideal;
+  /// Defaults typical of small high-speed underwater servos: the cavitator +-20 deg, the fins +-25 deg,
+  /// 0.1 s per 60 deg (10.5 rad/s), 20 ms lag.
+  ServoParams cavitator{0.349, 10.5, 0.02};
+  ServoParams fin{0.436, 10.5, 0.02};
+  /// Where every actuator goes when the command times out (host-in-the-loop).
+  Vec5 neutral_rad = Vec5::Zero();
+};
+
+/// The five actuators' state. Not thread-safe; O(1) per call.
+class ActuatorBank {
+ public:
+  explicit ActuatorBank(const ActuatorConfig& cfg);
+
+  void command(const Vec5& cmd_rad) { command_ = cmd_rad; }
+  /// Advance the servo states by h (exact first-order response towards the clamped command, then the slew
+  /// limit). Ideal actuators follow the command at once.
+  void advance(double h_s);
+  [[nodiscard]] const Vec5& position_rad() const { return position_; }
+  [[nodiscard]] const Vec5& command_rad() const { return command_; }
+
+ private:
+  [[nodiscard]] const ServoParams& servo(Eigen::Index i) const { return i == 0 ? cfg_.cavitator : cfg_.fin; }
+  ActuatorConfig cfg_;
+  Vec5 command_ = Vec5::Zero();
+  Vec5 position_ = Vec5::Zero();
+};
+
+}  // namespace svsim

@@ -1,0 +1,15 @@
+# tests/: GoogleTest suites mirroring the source tree. Labels: unit, closed_loop, hil (needs vcan).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(svfc_test name)
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  svfc_warnings(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+svfc_test(sim_host_tests LABEL unit
+  SOURCES sim_host/plant_test.cpp sim_host/config_test.cpp
+  LIBS svsim_runners svsim_config svsim_plant)

@@ -1,0 +1,144 @@
+// Configuration: keys, values, files and cross-checks report the key and the reason.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "svsim/config/sim_config.hpp"
+#include "svsim/runners/open_loop.hpp"
+
+namespace svsim {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Config, DefaultsAreThePaperAndTheSwappedInertia) {
+  SimConfig c{};
+  finalize(c);
+  EXPECT_EQ(get_setting(c, "model.inertia"), "swapped");
+  EXPECT_EQ(get_setting(c, "vehicle.mass_kg"), "22");
+  EXPECT_EQ(get_setting(c, "trigger.test"), "comp");
+  EXPECT_EQ(c.controller.vehicle.jy_kg_m2, 3.9561);
+}
+
+TEST(Config, SettingsApplyAndSwitchesWork) {
+  SimConfig c{};
+  apply_setting(c, "model.inertia", "as-printed");
+  EXPECT_EQ(c.plant.vehicle.jx_kg_m2, 3.9561);
+  EXPECT_EQ(c.plant.vehicle.jy_kg_m2, 0.0176);
+  apply_assignment(c, "controller.p=1,2,3");
+  EXPECT_EQ(c.controller.p[2], 3.0);
+  apply_assignment(c, "controller.chi3 = 0.25");
+  EXPECT_EQ(c.controller.chi3[1], 0.25);
+  apply_setting(c, "model.dynamics", "attitude-only");
+  EXPECT_EQ(c.plant.dynamics, Dynamics::attitude_only);
+}
+
+TEST(Config, BadKeysAndValuesNameTheKeyAndTheReason) {
+  SimConfig c{};
+  EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mas_kg", "1"); }),
+            "key 'vehicle.mas_kg': unknown key (svsim keys lists them all)");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg", "heavy"); }),
+            "key 'vehicle.mass_kg': expected a number, got 'heavy'");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg", "0"); }), "key 'vehicle.mass_kg': must be > 0, got 0");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg", "nan"); }), "key 'vehicle.mass_kg': must be finite, got 'nan'");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "model.inertia", "printed"); }),
+            "key 'model.inertia': expected one of swapped|as-printed, got 'printed'");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p", "1,2"); }),
+            "key 'controller.p': expected one or three comma-separated numbers, got '1,2'");
+  EXPECT_EQ(error_of([&] { apply_assignment(c, "novalue"); }), "'novalue': expected KEY=VALUE");
+  EXPECT_EQ(c.plant.vehicle.mass_kg, 22.0) << "a rejected value must leave the configuration unchanged";
+}
+
+TEST(Config, CrossChecksNameTheKey) {
+  SimConfig c{};
+  apply_setting(c, "plant.dt_s", "0.0003");
+  EXPECT_NE(error_of([&] { finalize(c); }).find("key 'plant.dt_s': controller.dt_s"), std::string::npos);
+  SimConfig d{};
+  apply_setting(d, "vehicle.cavitation_number", "0.1");
+  EXPECT_NE(error_of([&] { finalize(d); }).find("key 'vehicle.cavitation_number'"), std::string::npos);
+  SimConfig e{};
+  apply_setting(e, "controller.gamma1", "11");
+  EXPECT_NE(error_of([&] { finalize(e); }).find("key 'controller.gamma1'"), std::string::npos);
+  SimConfig f{};
+  apply_setting(f, "observer.alpha", "0.5");
+  EXPECT_NE(error_of([&] { finalize(f); }).find("key 'observer.alpha'"), std::string::npos);
+}
+
+TEST(Config, TomlFileErrorsNameFileLineAndKey) {
+  const std::string path = ::testing::TempDir() + "svsim_cfg_test.toml";
+  {
+    std::ofstream f(path);
+    f << "[vehicle]\nmass_kg = 30.0\n\n[controller]\np = [1, 2, 3]\n\n[trigger]\ntest = \"norm\"\nenabled = false\n";
+  }
+  SimConfig c{};
+  apply_file(c, path);
+  EXPECT_EQ(c.plant.vehicle.mass_kg, 30.0);
+  EXPECT_EQ(c.controller.p[1], 2.0);
+  EXPECT_EQ(c.controller.trigger, svfc::core::TriggerTest::norm);
+  EXPECT_FALSE(c.controller.trigger_enabled);
+  {
+    std::ofstream f(path);
+    f << "[vehicle]\nmass_kg = 30.0\nlength_m = -2\n";
+  }
+  EXPECT_EQ(error_of([&] { apply_file(c, path); }), path + ":3: key 'vehicle.length_m': must be > 0, got -2");
+  {
+    std::ofstream f(path);
+    f << "[vehicle\nmass_kg = 30.0\n";
+  }
+  EXPECT_NE(error_of([&] { apply_file(c, path); }).find(path + ":1:"), std::string::npos);
+  std::remove(path.c_str());
+}
+
+TEST(Config, EveryListedKeyRoundTripsItsDefault) {
+  for (const ConfigKey& k : list_keys()) {
+    SimConfig c{};
+    EXPECT_NO_THROW(apply_setting(c, k.key, k.default_value)) << k.key;
+    EXPECT_EQ(get_setting(c, k.key), k.default_value) << k.key;
+  }
+}
+
+TEST(Schedule, ParsesAndRejectsWithLineNumbers) {
+  std::istringstream good("t,delta_c,delta_f1,delta_f2,delta_f3,delta_f4\n0,0.1,0,0,0,0\n0.5,0,0,0,0,0.2\n");
+  const auto rows = parse_schedule(good, "s.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].u_rad(4), 0.2);
+  const auto err = [](const std::string& text) {
+    std::istringstream in(text);
+    return error_of([&] { (void)parse_schedule(in, "s.csv"); });
+  };
+  EXPECT_EQ(err("t,delta_c\n0,0\n"), "s.csv:1: expected the header t,delta_c,delta_f1,delta_f2,delta_f3,delta_f4");
+  EXPECT_EQ(err("t,delta_c,delta_f1,delta_f2,delta_f3,delta_f4\n0.1,0,0,0,0,0\n"), "s.csv:2: the first row must be at t = 0");
+  EXPECT_EQ(err("t,delta_c,delta_f1,delta_f2,delta_f3,delta_f4\n0,0,0,0,0,0\n0,0,0,0,0,0\n"), "s.csv:3: t must increase strictly");
+  EXPECT_EQ(err("t,delta_c,delta_f1,delta_f2,delta_f3,delta_f4\n0,0,x,0,0,0\n"),
+            "s.csv:2: column delta_f1: 'x' is not a finite number");
+  EXPECT_EQ(err("t,delta_c,delta_f1,delta_f2,delta_f3,delta_f4\n0,0,0,0\n"), "s.csv:2: expected 6 columns, got 4");
+}
+
+TEST(OpenLoop, ZeroOrderHoldAndLogging) {
+  SimConfig c{};
+  apply_setting(c, "model.dynamics", "attitude-only");
+  finalize(c);
+  // Cavitator step at t = 0.01 s: q stays 0 before, then q_dot = C1 Lc sin(0.01) / Jy.
+  const std::vector<ScheduleRow> s{{0.0, Vec5::Zero()}, {0.01, (Vec5() << 0.01, 0, 0, 0, 0).finished()}};
+  OpenLoopOptions opt;
+  opt.duration_s = 0.02;
+  opt.log_every = 50;
+  std::ostringstream out;
+  const State x = run_open_loop(c, s, opt, out);
+  EXPECT_NEAR(x(kQ), 2722.4518998 * 1.09 * std::sin(0.01) / 3.9561 * 0.01, 1e-6);
+  const std::string text = out.str();
+  EXPECT_EQ(text.substr(0, text.find('\n')), "t,x,y,z,phi,theta,psi,v,w,p,q,r");
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1 + 1 + 4);  // header, t = 0, every 5 ms
+}
+
+}  // namespace
+}  // namespace svsim
