@@ -13,14 +13,19 @@ target_include_directories(svsim_config PUBLIC config/include)
 target_link_libraries(svsim_config PUBLIC svsim_plant svfc::core PRIVATE tomlplusplus::tomlplusplus)
 svfc_warnings(svsim_config)
 
-add_library(svsim_output STATIC output/src/csv.cpp)
+add_library(svsim_output STATIC output/src/csv.cpp output/src/step_record.cpp)
 target_include_directories(svsim_output PUBLIC output/include)
 target_link_libraries(svsim_output PUBLIC svsim_plant)
 svfc_warnings(svsim_output)
 
-add_library(svsim_runners STATIC runners/src/open_loop.cpp)
+add_library(svsim_scenarios STATIC scenarios/src/scenario.cpp)
+target_include_directories(svsim_scenarios PUBLIC scenarios/include)
+target_link_libraries(svsim_scenarios PUBLIC svsim_plant svfc::core PRIVATE svsim_config)
+svfc_warnings(svsim_scenarios)
+
+add_library(svsim_runners STATIC runners/src/open_loop.cpp runners/src/closed_loop.cpp)
 target_include_directories(svsim_runners PUBLIC runners/include)
-target_link_libraries(svsim_runners PUBLIC svsim_config PRIVATE svsim_output)
+target_link_libraries(svsim_runners PUBLIC svsim_config svsim_output svsim_scenarios svfc::core)
 svfc_warnings(svsim_runners)
 
 add_library(svsim_app STATIC app/src/commands.cpp)

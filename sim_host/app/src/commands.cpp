@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "svsim/config/sim_config.hpp"
+#include "svsim/runners/closed_loop.hpp"
 #include "svsim/runners/open_loop.hpp"
 
 namespace svsim {
@@ -34,9 +35,12 @@ void add_model_options(CLI::App& app, ModelOptions& m) {
   app.add_option("--plant-dt", m.plant_dt, "RK4 sub-step in s (default 1e-4)");
 }
 
-/// Build the configuration: defaults, then scenario defaults, then the file, then flags, then --set.
-SimConfig build_config(const ModelOptions& m, const std::vector<std::pair<std::string, std::string>>& extra) {
+using Settings = std::vector<std::pair<std::string, std::string>>;
+
+/// Build the configuration: defaults, then the scenario's, then the file, then named flags, then --set.
+SimConfig build_config(const ModelOptions& m, const Settings& scenario, const Settings& flags) {
   SimConfig cfg{};
+  for (const auto& [key, value] : scenario) apply_setting(cfg, key, value);
   if (!m.config_file.empty()) apply_file(cfg, m.config_file);
   const std::pair<const char*, const std::string*> named[] = {
       {"model.inertia", &m.inertia},         {"model.immersion_sign", &m.immersion_sign},
@@ -46,7 +50,7 @@ SimConfig build_config(const ModelOptions& m, const std::vector<std::pair<std::s
     if (!value->empty()) apply_setting(cfg, key, *value);
   }
   if (m.plant_dt != 0.0) apply_setting(cfg, "plant.dt_s", std::to_string(m.plant_dt));
-  for (const auto& [key, value] : extra) apply_setting(cfg, key, value);
+  for (const auto& [key, value] : flags) apply_setting(cfg, key, value);
   for (const std::string& s : m.sets) apply_assignment(cfg, s);
   finalize(cfg);
   return cfg;
@@ -60,6 +64,70 @@ Vec3 parse_triple(const std::string& text, const char* what) {
     throw ConfigError(std::string(what) + ": expected three comma-separated numbers (rad), got '" + text + "'");
   }
   return v;
+}
+
+/// Options of `run` (and of the host-in-the-loop runner, which shares them).
+struct RunCommand {
+  std::string scenario = "paper-4.1";
+  bool no_trigger = false;
+  std::string trigger;
+  double dt_s = 0.0;
+  double duration_s = 0.0;
+  std::string scalar = "double";
+  std::string out_dir;
+  bool quiet = false;
+};
+
+void add_run_options(CLI::App& app, RunCommand& rc) {
+  std::string names;
+  for (const Scenario& s : scenarios()) names += (names.empty() ? "" : ", ") + s.name;
+  app.add_option("--scenario", rc.scenario, "Scenario: " + names)->capture_default_str();
+  app.add_flag("--no-trigger", rc.no_trigger, "Disable the event trigger (send every step: the periodic baseline)");
+  app.add_option("--trigger", rc.trigger, "Event test: comp (default) | norm | indep");
+  app.add_option("--dt", rc.dt_s, "Control period in s (default 0.001)");
+  app.add_option("--duration", rc.duration_s, "Simulated time in s (default: the scenario's, 10 s)");
+  app.add_option("--scalar", rc.scalar, "Controller arithmetic: double (host) | float (board)")->capture_default_str();
+  app.add_option("--out-dir", rc.out_dir, "Write trace.csv and summary.json here")->required();
+  app.add_flag("--quiet", rc.quiet, "Do not print the summary table");
+}
+
+Settings run_flags(const RunCommand& rc) {
+  Settings s;
+  if (rc.no_trigger) s.emplace_back("trigger.enabled", "off");
+  if (!rc.trigger.empty()) s.emplace_back("trigger.test", rc.trigger);
+  if (rc.dt_s != 0.0) {
+    std::ostringstream os;
+    os.precision(17);
+    os << rc.dt_s;
+    s.emplace_back("controller.dt_s", os.str());
+  }
+  return s;
+}
+
+Settings scenario_settings(const Scenario& sc) {
+  const char* names[] = {"none", "reading-a", "reading-b"};
+  return {{"disturbance.profile", names[static_cast<int>(sc.disturbance)]}};
+}
+
+int cmd_run(const RunCommand& rc, const ModelOptions& m) {
+  const Scenario& sc = find_scenario(rc.scenario);
+  const SimConfig cfg = build_config(m, scenario_settings(sc), run_flags(rc));
+  ClosedLoopOptions opt;
+  opt.duration_s = rc.duration_s > 0.0 ? rc.duration_s : sc.duration_s;
+  if (rc.scalar == "float") opt.scalar = Scalar::single;
+  else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
+  std::filesystem::create_directories(rc.out_dir);
+  const std::string trace_path = rc.out_dir + "/trace.csv";
+  std::ofstream trace(trace_path);
+  if (!trace) throw std::runtime_error("cannot write " + trace_path);
+  TraceWriter writer(trace);
+  const RunSummary s = run_closed_loop(cfg, sc, opt, [&writer](const StepRecord& r) { writer.write(r); });
+  const std::string summary_path = rc.out_dir + "/summary.json";
+  std::ofstream js(summary_path);
+  write_summary_json(js, s);
+  if (!rc.quiet) print_summary_table(std::cout, s);
+  std::cout << "wrote " << trace_path << " and " << summary_path << '\n';
+  return kExitOk;
 }
 
 int cmd_keys() {
@@ -89,6 +157,13 @@ int svsim_main(int argc, char** argv) {
   ol->add_option("--log-every", ol_opt.log_every, "Write every N-th sub-step (default 1)")->check(CLI::PositiveNumber);
   add_model_options(*ol, ol_model);
 
+  // run
+  CLI::App* run = app.add_subcommand("run", "Closed loop in one process: firmware core + plant, one scenario");
+  ModelOptions run_model;
+  RunCommand rc;
+  add_run_options(*run, rc);
+  add_model_options(*run, run_model);
+
   CLI::App* keys = app.add_subcommand("keys", "List every configuration key with its default and meaning");
 
   try {
@@ -99,8 +174,9 @@ int svsim_main(int argc, char** argv) {
 
   try {
     if (keys->parsed()) return cmd_keys();
+    if (run->parsed()) return cmd_run(rc, run_model);
     if (ol->parsed()) {
-      const SimConfig cfg = build_config(ol_model, {});
+      const SimConfig cfg = build_config(ol_model, {}, {});
       if (!initial_attitude.empty()) ol_opt.initial_euler_rad = parse_triple(initial_attitude, "--initial-attitude");
       const std::vector<ScheduleRow> schedule = read_schedule(schedule_path);
       std::ofstream out(traj_path);

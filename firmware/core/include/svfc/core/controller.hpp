@@ -1,0 +1,145 @@
+// The fixed-rate control pipeline (MODEL.md "Step order"): errors and known dynamics F from the
+// measurement, the sliding-mode law with the observer's z2, the event test, allocation on events, then the
+// observer step. Knows nothing of CAN or clocks: the caller supplies the measurement, the reference and
+// the fixed period (in the config). No heap, no exceptions; step() is O(1).
+#pragma once
+
+#include "svfc/core/allocation.hpp"
+#include "svfc/core/controller_config.hpp"
+#include "svfc/core/math.hpp"
+#include "svfc/core/observer.hpp"
+#include "svfc/core/reference.hpp"
+#include "svfc/core/sliding_mode.hpp"
+#include "svfc/core/trigger.hpp"
+#include "svfc/model/hydrodynamics.hpp"
+#include "svfc/model/kinematics.hpp"
+#include "svfc/status.hpp"
+
+namespace svfc::core {
+
+template <typename T> struct Measurement {
+  Vec3<T> euler_rad = Vec3<T>::Zero();         ///< phi, theta, psi.
+  Vec3<T> omega_body_rad_s = Vec3<T>::Zero();  ///< p, q, r.
+  T v_body_m_s = T(0);                         ///< Lateral body velocity (planing estimate).
+  T w_body_m_s = T(0);                         ///< Vertical body velocity (planing estimate).
+};
+
+template <typename T> struct StepResult {
+  Status status = Status::not_initialised;  ///< ok, or why the command was held.
+  bool event = false;       ///< The trigger refreshed eta (always true at the first valid step).
+  bool send = false;        ///< u changed and must go to the actuators.
+  Vec5<T> u_rad = Vec5<T>::Zero();  ///< The actuator command in force after this step.
+  Vec3<T> tau = Vec3<T>::Zero();    ///< This step's control signal, rad/s^2.
+  Vec3<T> eta = Vec3<T>::Zero();    ///< The held control signal.
+  Vec3<T> z2 = Vec3<T>::Zero();     ///< Disturbance estimate used by this step's law.
+  Vec3<T> s = Vec3<T>::Zero();      ///< Sliding variable.
+  Vec3<T> e1_rad = Vec3<T>::Zero(); ///< Attitude error X1 - X1d (wrapped to (-pi, pi]).
+};
+
+template <typename T> class Controller {
+ public:
+  /// Cost: one B^+ computation. If check(cfg) fails, config_status() says so and step() only holds.
+  explicit Controller(const ControllerConfig& cfg) noexcept
+      : cfg_status_(check(cfg)),
+        dt_(T(cfg.dt_s)),
+        singular_cos_(T(cfg.singular_cos_theta)),
+        planing_(cfg.planing),
+        hold_tau_(cfg.hold == AllocationHold::hold_tau),
+        model_(cfg.vehicle),
+        law_(cfg),
+        trigger_(cfg),
+        observer_(cfg),
+        allocator_(cfg.vehicle) {
+    if (cfg_status_ == Status::ok && !allocator_.full_rank()) cfg_status_ = Status::invalid_config;
+  }
+
+  [[nodiscard]] Status config_status() const noexcept { return cfg_status_; }
+
+  /// One control step at t_k. On a non-ok status the previous command is held, nothing is sent and the
+  /// internal state (observer, trigger) is left unchanged.
+  [[nodiscard]] StepResult<T> step(const Measurement<T>& m, const Reference<T>& ref) noexcept {
+    using std::abs; using std::cos; using std::isfinite;
+    StepResult<T> out = held_;
+    out.event = false;
+    out.send = false;
+    if (cfg_status_ != Status::ok) return finish(out, cfg_status_);
+    if (!all_finite(m.euler_rad) || !all_finite(m.omega_body_rad_s) || !isfinite(m.v_body_m_s) ||
+        !isfinite(m.w_body_m_s) || !all_finite(ref.x1d_rad) || !all_finite(ref.x1d_dot_rad_s) ||
+        !all_finite(ref.x1d_ddot_rad_s2)) {
+      return finish(out, Status::non_finite_measurement);
+    }
+    const T phi = m.euler_rad.x(), theta = m.euler_rad.y();
+    if (!(abs(cos(theta)) >= singular_cos_)) return finish(out, Status::singular_attitude);
+
+    const Mat3<T> h = model::euler_rate_matrix(phi, theta);
+    const Vec3<T>& x2 = m.omega_body_rad_s;
+    const Vec3<T> x1_dot = h * x2;
+    const Mat3<T> h_dot = model::euler_rate_matrix_derivative(phi, theta, x1_dot.x(), x1_dot.y());
+    const Vec3<T> e1 = wrap(m.euler_rad - ref.x1d_rad);
+    const Vec3<T> e2 = x1_dot - ref.x1d_dot_rad_s;
+    const Vec3<T> f = h * (plane_acceleration(m) + model_.gyroscopic_acceleration(x2)) + h_dot * x2 -
+                      ref.x1d_ddot_rad_s2;
+
+    if (!observer_ready_) observer_.reset(e2);
+    const SlidingModeOutput<T> law = law_.compute(e1, e2, f, observer_.z2());
+    if (!all_finite(law.tau)) return finish(out, Status::non_finite_output);
+
+    const TriggerDecision<T> d = trigger_.update(law.tau);
+    const Vec3<T>& eta = trigger_.eta();
+    if (d.event || hold_tau_) {
+      const Vec5<T> u = allocator_.allocate(eta, phi, theta);
+      out.send = d.event || u != held_.u_rad;
+      out.u_rad = u;
+    }
+    out.event = d.event;
+    out.tau = law.tau;
+    out.eta = eta;
+    out.z2 = observer_.z2();
+    out.s = law.s;
+    out.e1_rad = e1;
+    observer_.step(e2, eta, f, dt_);
+    observer_ready_ = true;
+    held_ = out;
+    return finish(out, Status::ok);
+  }
+
+  [[nodiscard]] const Observer<T>& observer() const noexcept { return observer_; }
+  [[nodiscard]] const model::VehicleModel<T>& vehicle_model() const noexcept { return model_; }
+  [[nodiscard]] const Allocator<T>& allocator() const noexcept { return allocator_; }
+
+ private:
+  static Vec3<T> wrap(const Vec3<T>& a) noexcept {
+    using std::remainder;
+    const T two_pi = T(6.28318530717958647692);
+    return Vec3<T>(remainder(a.x(), two_pi), remainder(a.y(), two_pi), remainder(a.z(), two_pi));
+  }
+
+  [[nodiscard]] Vec3<T> plane_acceleration(const Measurement<T>& m) const noexcept {
+    const T q = m.omega_body_rad_s.y(), r = m.omega_body_rad_s.z();
+    switch (planing_) {
+      case PlaningEstimate::measured: return model_.planing_acceleration(model_.planing(m.v_body_m_s, m.w_body_m_s, q, r));
+      case PlaningEstimate::rates_only: return model_.planing_acceleration(model_.planing(T(0), T(0), q, r));
+      case PlaningEstimate::off: break;
+    }
+    return Vec3<T>::Zero();
+  }
+
+  static StepResult<T> finish(StepResult<T> r, Status s) noexcept {
+    r.status = s;
+    return r;
+  }
+
+  Status cfg_status_;
+  T dt_, singular_cos_;
+  PlaningEstimate planing_;
+  bool hold_tau_;
+  model::VehicleModel<T> model_;
+  SlidingModeLaw<T> law_;
+  EventTrigger<T> trigger_;
+  Observer<T> observer_;
+  Allocator<T> allocator_;
+  bool observer_ready_ = false;
+  StepResult<T> held_{};
+};
+
+}  // namespace svfc::core

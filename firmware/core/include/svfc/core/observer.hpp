@@ -1,0 +1,47 @@
+// Non-recursive third-order disturbance observer with model reference, per axis (MODEL.md "Observer"):
+//   z1' = z2 - k1 sig(z1 - e2, a1) + eta + F,  z2' = z3 - k2 sig(z1 - e2, a2),  z3' = -k3 sig(z1 - e2, a3)
+// with a_i = i a - (i - 1). z2 converges to H Mf. Forward Euler at the control rate; O(1), no allocation.
+#pragma once
+
+#include "svfc/core/controller_config.hpp"
+#include "svfc/core/math.hpp"
+
+namespace svfc::core {
+
+template <typename T> class Observer {
+ public:
+  explicit Observer(const ControllerConfig& c) noexcept
+      : k1_(T(c.observer_k[0])), k2_(T(c.observer_k[1])), k3_(T(c.observer_k[2])),
+        a1_(T(c.observer_alpha)), a2_(T(2.0 * c.observer_alpha - 1.0)), a3_(T(3.0 * c.observer_alpha - 2.0)) {}
+
+  /// z(0) = (e2(0), 0, 0).
+  void reset(const Vec3<T>& e2) noexcept {
+    z1_ = e2;
+    z2_.setZero();
+    z3_.setZero();
+  }
+
+  /// One forward-Euler step of length dt with the held control eta, the known dynamics F and e2(t_k).
+  void step(const Vec3<T>& e2, const Vec3<T>& eta, const Vec3<T>& f, T dt) noexcept {
+    for (Eigen::Index i = 0; i < 3; ++i) {
+      const T err = z1_(i) - e2(i);
+      const T dz1 = z2_(i) - k1_ * sig(err, a1_) + eta(i) + f(i);
+      const T dz2 = z3_(i) - k2_ * sig(err, a2_);
+      const T dz3 = -k3_ * sig(err, a3_);
+      z1_(i) += dt * dz1;
+      z2_(i) += dt * dz2;
+      z3_(i) += dt * dz3;
+    }
+  }
+
+  [[nodiscard]] const Vec3<T>& z1() const noexcept { return z1_; }
+  /// The disturbance estimate, rad/s^2 in Euler-rate axes (estimates H Mf).
+  [[nodiscard]] const Vec3<T>& z2() const noexcept { return z2_; }
+  [[nodiscard]] const Vec3<T>& z3() const noexcept { return z3_; }
+
+ private:
+  T k1_, k2_, k3_, a1_, a2_, a3_;
+  Vec3<T> z1_ = Vec3<T>::Zero(), z2_ = Vec3<T>::Zero(), z3_ = Vec3<T>::Zero();
+};
+
+}  // namespace svfc::core

@@ -1,0 +1,31 @@
+// The closed loop in one process: the firmware core at the fixed rate 1/dt on the sampled plant state, the
+// plant integrated between control steps with the held command.
+#pragma once
+
+#include <functional>
+
+#include "svsim/config/sim_config.hpp"
+#include "svsim/output/step_record.hpp"
+#include "svsim/scenarios/scenario.hpp"
+
+namespace svsim {
+
+enum class Scalar { single, double_ };
+
+struct ClosedLoopOptions {
+  double duration_s = 10.0;
+  Scalar scalar = Scalar::double_;  ///< float = the board's arithmetic.
+};
+
+/// Called once per control step, in order.
+using StepSink = std::function<void(const StepRecord&)>;
+
+/// Run the scenario. Throws DivergenceError (time and state) when the plant leaves its envelope and
+/// ConfigError when the controller rejects its configuration.
+RunSummary run_closed_loop(const SimConfig& cfg, const Scenario& scenario, const ClosedLoopOptions& opt,
+                           const StepSink& sink = {});
+
+/// The true H Mf at the plant state (what the observer's z2 should converge to).
+[[nodiscard]] Vec3 true_hmf(const Plant& plant, double t_s, const State& x);
+
+}  // namespace svsim

@@ -1,0 +1,80 @@
+#include "svsim/runners/closed_loop.hpp"
+
+#include <cmath>
+
+#include "svfc/core/controller.hpp"
+#include "svfc/model/kinematics.hpp"
+
+namespace svsim {
+
+Vec3 true_hmf(const Plant& plant, double t_s, const State& x) {
+  return svfc::model::euler_rate_matrix(x(kPhi), x(kTheta)) * plant.disturbance_acceleration(t_s);
+}
+
+namespace {
+
+template <typename T>
+svfc::core::Measurement<T> measure(const State& x) {
+  svfc::core::Measurement<T> m;
+  m.euler_rad = x.segment<3>(kPhi).cast<T>();
+  m.omega_body_rad_s = x.segment<3>(kP).cast<T>();
+  m.v_body_m_s = T(x(kV));
+  m.w_body_m_s = T(x(kW));
+  return m;
+}
+
+template <typename T>
+RunSummary run(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions& opt, const StepSink& sink) {
+  const Plant plant(cfg.plant);
+  ActuatorBank actuators(cfg.actuators);
+  svfc::core::Controller<T> controller(cfg.controller);
+  if (controller.config_status() != svfc::Status::ok) {
+    throw ConfigError(std::string("the controller rejected its configuration: ") +
+                      svfc::to_string(controller.config_status()));
+  }
+  const svfc::core::SinusoidReference<T> reference(sc.reference);
+  const double dt = cfg.controller.dt_s;
+  const double h = cfg.plant.substep_s;
+  const auto substeps = static_cast<long>(std::llround(dt / h));
+  const auto steps = static_cast<long>(std::llround(opt.duration_s / dt));
+  State x = initial_state(cfg.plant, sc.initial_euler_rad);
+  SummaryBuilder summary(sc.name, dt);
+  Vec5 u_cmd = Vec5::Zero();
+  for (long k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    const svfc::core::Reference<T> ref = reference.at(t);
+    const svfc::core::StepResult<T> r = controller.step(measure<T>(x), ref);
+    if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
+    if (r.send) u_cmd = r.u_rad.template cast<double>();
+    actuators.command(u_cmd);
+
+    StepRecord rec;
+    rec.t_s = t;
+    rec.euler_rad = x.segment<3>(kPhi);
+    rec.reference_rad = ref.x1d_rad.template cast<double>();
+    rec.omega_body_rad_s = x.segment<3>(kP);
+    rec.tau = r.tau.template cast<double>();
+    rec.eta = r.eta.template cast<double>();
+    rec.u_cmd_rad = u_cmd;
+    rec.z2 = r.z2.template cast<double>();
+    rec.hmf = true_hmf(plant, t, x);
+    rec.event = r.event;
+    summary.add(rec);
+    if (sink) sink(rec);
+
+    for (long j = 0; j < substeps; ++j) {
+      actuators.advance(h);
+      plant.rk4_step(t + static_cast<double>(j) * h, x, actuators.position_rad(), h);
+    }
+  }
+  return summary.finish();
+}
+
+}  // namespace
+
+RunSummary run_closed_loop(const SimConfig& cfg, const Scenario& scenario, const ClosedLoopOptions& opt,
+                           const StepSink& sink) {
+  return opt.scalar == Scalar::single ? run<float>(cfg, scenario, opt, sink) : run<double>(cfg, scenario, opt, sink);
+}
+
+}  // namespace svsim
