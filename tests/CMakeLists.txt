@@ -13,3 +13,16 @@ endfunction()
 svfc_test(sim_host_tests LABEL unit
   SOURCES sim_host/plant_test.cpp sim_host/config_test.cpp
   LIBS svsim_runners svsim_config svsim_plant)
+
+svfc_test(firmware_core_tests LABEL unit
+  SOURCES firmware/core_test.cpp
+  LIBS svfc::core)
+
+# Replaces malloc/operator new to count them: its own executable.
+svfc_test(firmware_no_alloc_tests LABEL unit
+  SOURCES firmware/no_alloc_test.cpp
+  LIBS svfc::core svsim_plant)
+
+svfc_test(closed_loop_tests LABEL closed_loop
+  SOURCES sim_host/closed_loop_test.cpp
+  LIBS svsim_runners svsim_app)

@@ -1,0 +1,236 @@
+// The controller core's units on synthetic plants whose answers are known.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "svfc/core/controller.hpp"
+
+namespace svfc::core {
+namespace {
+
+using V3 = Vec3<double>;
+
+TEST(Math, SgnIsZeroAtZeroAndSigKeepsSign) {
+  EXPECT_EQ(sgn(0.0), 0.0);
+  EXPECT_EQ(sgn(-0.0), 0.0);
+  EXPECT_EQ(sgn(-3.0), -1.0);
+  EXPECT_DOUBLE_EQ(sig(-4.0, 0.5), -2.0);
+  EXPECT_DOUBLE_EQ(sig(9.0, 0.5), 3.0);
+  EXPECT_EQ(sig(0.0, 0.7), 0.0);
+}
+
+// Synthetic plant per axis: e2' = eta + F + d(t). The observer sees eta and F; z2 must converge to d.
+TEST(Observer, ConvergesInFiniteTimeToAKnownDisturbance) {
+  ControllerConfig c{};
+  Observer<double> obs(c);
+  const double dt = 1e-3;
+  V3 e2(0.2, -0.1, 0.05);
+  obs.reset(e2);
+  const auto d = [](double t) { return V3(2.0 * std::sin(t), 3.0 * std::cos(1.5 * t), -1.5); };
+  double max_err_late = 0.0;
+  for (int k = 0; k < 4000; ++k) {
+    const double t = k * dt;
+    const V3 eta(std::sin(3 * t), 0.5, -0.2 * t);
+    const V3 f(0.1, -0.3 * std::cos(t), 0.0);
+    obs.step(e2, eta, f, dt);
+    // The true e2 integrated with the same hold (fine sub-steps for the disturbance).
+    for (int j = 0; j < 10; ++j) e2 += (dt / 10) * (eta + f + d(t + j * dt / 10));
+    if (t > 2.0) max_err_late = std::max(max_err_late, (obs.z2() - d(t + dt)).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(max_err_late, 0.05);
+  EXPECT_LT((obs.z1() - e2).norm(), 1e-3);
+}
+
+TEST(SlidingMode, ErrorConvergesAndSReachesANeighbourhood) {
+  // Double integrator per axis e1'' = tau + F with F known and no disturbance.
+  ControllerConfig c{};
+  c.event_gain = false;
+  const SlidingModeLaw<double> law(c);
+  V3 e1(0.1, -0.2, 0.3), e2(0.0, 0.5, -0.4);
+  const double dt = 1e-4;
+  V3 s_late = V3::Zero();
+  for (int k = 0; k < 20000; ++k) {
+    const V3 f(0.3, -0.2, 0.1);
+    const SlidingModeOutput<double> out = law.compute(e1, e2, f, V3::Zero());
+    const V3 acc = out.tau + f;
+    e1 += dt * e2 + 0.5 * dt * dt * acc;
+    e2 += dt * acc;
+    s_late = out.s;
+  }
+  EXPECT_LT(e1.cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_LT(s_late.cwiseAbs().maxCoeff(), 1e-2);
+}
+
+TEST(SlidingMode, NTermSwitchAndEventGain) {
+  ControllerConfig c{};
+  const V3 e1(0.2, 0.0, -0.2), e2(1.0, 1.0, 1.0), f(0.0, 0.0, 0.0), z(0, 0, 0);
+  c.event_gain = false;
+  const SlidingModeOutput<double> exact = SlidingModeLaw<double>(c).compute(e1, e2, f, z);
+  c.n_term = NTerm::as_printed;
+  const SlidingModeOutput<double> printed = SlidingModeLaw<double>(c).compute(e1, e2, f, z);
+  // Difference = (g - 1) Q |e1|^(g-1) |tanh e1| e2 = 0.4 * 6 * 0.2^0.4 * tanh(0.2) * 1.
+  EXPECT_NEAR(printed.tau(0) - exact.tau(0), 0.4 * 6 * std::pow(0.2, 0.4) * std::tanh(0.2), 1e-12);
+  EXPECT_NEAR(printed.tau(1), exact.tau(1), 1e-12);  // e1 = 0: no terminal term
+  c.n_term = NTerm::exact;
+  c.event_gain = true;
+  const SlidingModeOutput<double> gained = SlidingModeLaw<double>(c).compute(e1, e2, f, z);
+  EXPECT_NEAR(gained.tau(2), 1.1 * exact.tau(2), 1e-12);
+}
+
+TEST(Trigger, FirstCallIsAnEventAndTheThresholdIsStrict) {
+  ControllerConfig c{};  // a_et = 0.1, g_et = 0.01
+  EventTrigger<double> tr(c);
+  EXPECT_TRUE(tr.update(V3(1.0, 2.0, -3.0)).event);
+  EXPECT_EQ(tr.eta(), V3(1.0, 2.0, -3.0));
+  // Threshold of channel 0: 0.1 * 1 + 0.01 = 0.11. Use values exactly representable around it.
+  EXPECT_FALSE(tr.update(V3(1.0 + 0.109, 2.0, -3.0)).event);
+  EXPECT_EQ(tr.eta(), V3(1.0, 2.0, -3.0)) << "eta is held between events";
+  EXPECT_FALSE(tr.update(V3(1.0, 2.0 + 0.2, -3.0)).event);  // 0.2 < 0.21
+  const TriggerDecision<double> d = tr.update(V3(1.0, 2.0, -3.0 - 0.32));  // 0.32 > 0.31
+  EXPECT_TRUE(d.event);
+  EXPECT_TRUE(d.channel.all()) << "comp refreshes every channel";
+  EXPECT_EQ(tr.eta(), V3(1.0, 2.0, -3.32));
+}
+
+TEST(Trigger, ExactlyAtTheThresholdIsNotAnEvent) {
+  ControllerConfig c{};
+  c.a_et = 0.5;
+  c.g_et = 0.25;
+  EventTrigger<double> tr(c);
+  (void)tr.update(V3(1.0, 1.0, 1.0));
+  EXPECT_FALSE(tr.update(V3(1.75, 1.0, 1.0)).event);  // |0.75| = 0.5 * 1 + 0.25 exactly
+  EXPECT_TRUE(tr.update(V3(1.75 + 1e-12, 1.0, 1.0)).event);
+}
+
+TEST(Trigger, NormAndIndependentTests) {
+  ControllerConfig c{};
+  c.trigger = TriggerTest::norm;
+  EventTrigger<double> n(c);
+  (void)n.update(V3(3.0, 4.0, 0.0));  // |eta| = 5, threshold 0.51
+  EXPECT_FALSE(n.update(V3(3.3, 4.3, 0.2)).event);  // |d| = sqrt(0.09+0.09+0.04) = 0.469
+  EXPECT_TRUE(n.update(V3(3.3, 4.3, 0.3)).event);   // |d| = 0.5196
+  c.trigger = TriggerTest::indep;
+  EventTrigger<double> in(c);
+  (void)in.update(V3(1.0, 1.0, 1.0));
+  const TriggerDecision<double> d = in.update(V3(1.2, 1.05, 0.7));
+  EXPECT_TRUE(d.event);
+  EXPECT_TRUE(d.channel(0));
+  EXPECT_FALSE(d.channel(1));
+  EXPECT_TRUE(d.channel(2));
+  EXPECT_EQ(in.eta(), V3(1.2, 1.0, 0.7)) << "indep refreshes only the violated channels";
+}
+
+TEST(Trigger, DisabledMeansEveryStep) {
+  ControllerConfig c{};
+  c.trigger_enabled = false;
+  EventTrigger<double> tr(c);
+  for (int i = 0; i < 10; ++i) EXPECT_TRUE(tr.update(V3(1.0, 1.0, 1.0)).event);
+}
+
+TEST(Allocation, HBuReproducesEtaForRandomAttitudes) {
+  const model::VehicleParams p{};
+  const Allocator<double> alloc(p);
+  ASSERT_TRUE(alloc.full_rank());
+  const model::VehicleModel<double> m(p);
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> ang(-1.4, 1.4), big(-100.0, 100.0), yaw(-3.1, 3.1);
+  for (int i = 0; i < 1000; ++i) {
+    const double phi = yaw(rng), theta = ang(rng);
+    const V3 eta(big(rng), big(rng), big(rng));
+    const Vec5<double> u = alloc.allocate(eta, phi, theta);
+    const V3 back = model::euler_rate_matrix(phi, theta) * m.control_matrix() * u;
+    EXPECT_LT((back - eta).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + eta.norm())) << phi << " " << theta;
+  }
+}
+
+TEST(Allocation, MinimumNormSolutionDecouplesChannels) {
+  // B's rows are orthogonal: a pure roll demand at zero attitude moves only the fins, equally (I_i equal).
+  const Allocator<double> alloc(model::VehicleParams{});
+  const Vec5<double> u = alloc.allocate(V3(10.0, 0.0, 0.0), 0.0, 0.0);
+  EXPECT_EQ(u(0), 0.0);
+  for (int i = 2; i <= 4; ++i) EXPECT_NEAR(u(i), u(1), 1e-12);
+}
+
+
+Measurement<double> level(double theta = 0.0) {
+  Measurement<double> m;
+  m.euler_rad = V3(0.1, theta, 0.0);
+  return m;
+}
+
+TEST(Controller, SingularAttitudeIsReportedAndTheCommandHeld) {
+  const ControllerConfig c{};
+  Controller<double> ctl(c);
+  const Reference<double> ref{};
+  const StepResult<double> first = ctl.step(level(), ref);
+  ASSERT_EQ(first.status, Status::ok);
+  ASSERT_TRUE(first.send);
+  const StepResult<double> sing = ctl.step(level(M_PI / 2 - 1e-4), ref);
+  EXPECT_EQ(sing.status, Status::singular_attitude);
+  EXPECT_FALSE(sing.send);
+  EXPECT_EQ(sing.u_rad, first.u_rad);
+  EXPECT_TRUE(sing.u_rad.allFinite());
+}
+
+TEST(Controller, NonFiniteMeasurementIsRejectedWithoutTouchingState) {
+  const ControllerConfig c{};
+  Controller<double> a(c), b(c);
+  const Reference<double> ref{};
+  Measurement<double> m = level();
+  (void)a.step(m, ref);
+  (void)b.step(m, ref);
+  Measurement<double> bad = m;
+  bad.omega_body_rad_s.y() = std::nan("");
+  const StepResult<double> r = a.step(bad, ref);
+  EXPECT_EQ(r.status, Status::non_finite_measurement);
+  EXPECT_FALSE(r.send);
+  bad = m;
+  bad.w_body_m_s = INFINITY;
+  EXPECT_EQ(a.step(bad, ref).status, Status::non_finite_measurement);
+  m.euler_rad.x() = 0.09;
+  const StepResult<double> ra = a.step(m, ref), rb = b.step(m, ref);
+  EXPECT_EQ(ra.tau, rb.tau) << "the rejected steps must leave observer and trigger unchanged";
+  EXPECT_EQ(ra.z2, rb.z2);
+}
+
+TEST(Controller, BadConfigurationOnlyHolds) {
+  ControllerConfig c{};
+  c.a_et = 1.5;
+  Controller<double> ctl(c);
+  EXPECT_EQ(ctl.config_status(), Status::invalid_config);
+  const StepResult<double> r = ctl.step(level(), Reference<double>{});
+  EXPECT_EQ(r.status, Status::invalid_config);
+  EXPECT_FALSE(r.send);
+  EXPECT_EQ(r.u_rad, Vec5<double>::Zero());
+}
+
+TEST(Controller, HoldTauReallocatesEveryStep) {
+  ControllerConfig c{};
+  c.hold = AllocationHold::hold_tau;
+  c.g_et = 1e6;  // no event after the first
+  Controller<double> ctl(c);
+  const Reference<double> ref{};
+  Measurement<double> m = level();
+  m.euler_rad = V3(0.1, 0.05, -0.05);  // errors in every axis: eta has three components
+  const StepResult<double> r0 = ctl.step(m, ref);
+  m.euler_rad.x() = 0.5;
+  const StepResult<double> r1 = ctl.step(m, ref);
+  EXPECT_FALSE(r1.event);
+  EXPECT_EQ(r1.eta, r0.eta);
+  EXPECT_TRUE(r1.send);
+  EXPECT_NE(r1.u_rad, r0.u_rad);
+}
+
+TEST(Reference, PaperReferenceAndDerivatives) {
+  const SinusoidReference<double> r(kPaperReference);
+  const Reference<double> x = r.at(0.3);
+  EXPECT_NEAR(x.x1d_rad(1), 0.1 * std::cos(0.3), 1e-15);
+  EXPECT_NEAR(x.x1d_rad(2), 0.1 * std::sin(0.3), 1e-15);
+  EXPECT_NEAR(x.x1d_dot_rad_s(2), 0.1 * std::cos(0.3), 1e-15);
+  EXPECT_NEAR(x.x1d_ddot_rad_s2(1), -0.1 * std::cos(0.3), 1e-15);
+  EXPECT_EQ(x.x1d_rad(0), 0.0);
+}
+
+}  // namespace
+}  // namespace svfc::core

@@ -1,0 +1,123 @@
+// The closed loop of the paper's scenarios, in one process.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "svsim/app/commands.hpp"
+#include "svsim/runners/closed_loop.hpp"
+
+namespace svsim {
+namespace {
+
+SimConfig config(const Scenario& sc, std::vector<std::pair<std::string, std::string>> sets = {}) {
+  SimConfig c{};
+  c.plant.disturbance = sc.disturbance;
+  for (const auto& [k, v] : sets) apply_setting(c, k, v);
+  finalize(c);
+  return c;
+}
+
+TEST(ClosedLoop, Paper41ConvergesWithTheTriggerWellBelowOne) {
+  const Scenario& sc = find_scenario("paper-4.1");
+  long rows = 0;
+  double min_gap = 1e9, last_event = -1.0;
+  const RunSummary s = run_closed_loop(config(sc), sc, {}, [&](const StepRecord& r) {
+    ++rows;
+    if (r.event) {
+      if (last_event >= 0.0) min_gap = std::min(min_gap, r.t_s - last_event);
+      last_event = r.t_s;
+    }
+  });
+  EXPECT_EQ(s.steps, 10000);
+  EXPECT_EQ(rows, 10000);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(s.rms_error_after_1s(i), 0.005) << "axis " << i;  // < 0.3 deg
+    EXPECT_LT(s.max_error_after_1s(i), 0.01) << "axis " << i;
+  }
+  EXPECT_LT(s.trigger_ratio, 0.6);
+  EXPECT_GT(s.events, 10);
+  EXPECT_GE(min_gap, 1e-3 - 1e-12) << "no Zeno: at most one event per control step";
+  EXPECT_NEAR(s.inter_event_min_s, min_gap, 1e-12);
+  EXPECT_TRUE(s.held_steps.empty());
+}
+
+TEST(ClosedLoop, DisabledTriggerSendsEveryStep) {
+  const Scenario& sc = find_scenario("paper-4.1");
+  ClosedLoopOptions opt;
+  opt.duration_s = 3.0;
+  const RunSummary s = run_closed_loop(config(sc, {{"trigger.enabled", "off"}}), sc, opt);
+  EXPECT_EQ(s.events, s.steps);
+  EXPECT_EQ(s.trigger_ratio, 1.0);
+}
+
+TEST(ClosedLoop, FloatTracksThePaperScenarioToo) {
+  const Scenario& sc = find_scenario("paper-4.1");
+  ClosedLoopOptions opt;
+  opt.scalar = Scalar::single;
+  const RunSummary f = run_closed_loop(config(sc), sc, opt);
+  const RunSummary d = run_closed_loop(config(sc), sc, {});
+  for (int i = 0; i < 3; ++i) EXPECT_LT(f.rms_error_after_1s(i), 0.005) << "axis " << i;
+  EXPECT_LT(f.trigger_ratio, 0.6);
+  EXPECT_NEAR(f.trigger_ratio, d.trigger_ratio, 0.05);
+}
+
+TEST(ClosedLoop, ObserverTracksTheDisturbanceInSection42) {
+  // Attitude-only isolates the observer from the translational chaos; z2 must follow H Mf.
+  const Scenario& sc = find_scenario("paper-4.2-case1");
+  const RunSummary s = run_closed_loop(config(sc, {{"model.dynamics", "attitude-only"}}), sc, {});
+  for (int i = 0; i < 3; ++i) EXPECT_LT(s.observer_rms_error_after_1s(i), 0.5) << "axis " << i;
+  for (int i = 0; i < 3; ++i) EXPECT_LT(s.rms_error_after_1s(i), 0.005) << "axis " << i;
+}
+
+TEST(ClosedLoop, AsPrintedInertiaDivergesLoudly) {
+  const Scenario& sc = find_scenario("paper-4.1");
+  try {
+    (void)run_closed_loop(config(sc, {{"model.inertia", "as-printed"}}), sc, {});
+    FAIL() << "the as-printed inertia set should diverge";
+  } catch (const DivergenceError& e) {
+    EXPECT_LT(e.t_s, 1.0);
+    EXPECT_NE(std::string(e.what()).find("diverged at t ="), std::string::npos);
+  }
+}
+
+int run_cli(std::vector<std::string> args) {
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  return svsim_main(static_cast<int>(argv.size()), argv.data());
+}
+
+TEST(Cli, RunWritesTraceAndSummary) {
+  const std::string dir = ::testing::TempDir() + "svsim_cli_run";
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(run_cli({"svsim", "run", "--scenario", "paper-4.1", "--duration", "0.5", "--out-dir", dir, "--quiet"}), 0);
+  std::ifstream trace(dir + "/trace.csv");
+  std::string header;
+  std::getline(trace, header);
+  EXPECT_EQ(header,
+            "t,phi,theta,psi,phi_d,theta_d,psi_d,p,q,r,tau_1,tau_2,tau_3,eta_1,eta_2,eta_3,delta_c,delta_f1,delta_f2,"
+            "delta_f3,delta_f4,z2_1,z2_2,z2_3,hmf_1,hmf_2,hmf_3,event");
+  long rows = 0;
+  for (std::string line; std::getline(trace, line);) ++rows;
+  EXPECT_EQ(rows, 500);
+  std::ifstream js(dir + "/summary.json");
+  std::stringstream ss;
+  ss << js.rdbuf();
+  for (const char* key : {"\"scenario\": \"paper-4.1\"", "\"dt\": 0.001", "\"steps\": 500", "\"events\"",
+                          "\"trigger_ratio\"", "\"inter_event_s\"", "\"rms_error_after_1s\"", "\"max_error_after_1s\"",
+                          "\"observer_rms_error_after_1s\"", "\"max_abs_actuator_rad\""}) {
+    EXPECT_NE(ss.str().find(key), std::string::npos) << key;
+  }
+}
+
+TEST(Cli, ErrorsGiveExitCodes) {
+  const std::string dir = ::testing::TempDir() + "svsim_cli_err";
+  EXPECT_EQ(run_cli({"svsim", "run", "--scenario", "nope", "--out-dir", dir}), kExitUsage);
+  EXPECT_EQ(run_cli({"svsim", "run", "--set", "trigger.a_et=2", "--out-dir", dir}), kExitUsage);
+  EXPECT_EQ(run_cli({"svsim", "run", "--inertia", "as-printed", "--out-dir", dir, "--quiet"}), kExitDiverged);
+  EXPECT_EQ(run_cli({"svsim", "run", "--dt", "0.00015", "--out-dir", dir}), kExitUsage);
+}
+
+}  // namespace
+}  // namespace svsim
