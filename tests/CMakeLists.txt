@@ -18,10 +18,13 @@ svfc_test(firmware_core_tests LABEL unit
   SOURCES firmware/core_test.cpp
   LIBS svfc::core)
 
-# Replaces malloc/operator new to count them: its own executable.
-svfc_test(firmware_no_alloc_tests LABEL unit
-  SOURCES firmware/no_alloc_test.cpp
-  LIBS svfc::core svsim_plant)
+# Replaces malloc/operator new to count them: its own executable. The sanitizers own malloc, so this suite
+# is built in the plain presets (host-debug runs it in CI) and not under host-asan.
+if(NOT SVFC_SANITIZE)
+  svfc_test(firmware_no_alloc_tests LABEL unit
+    SOURCES firmware/no_alloc_test.cpp
+    LIBS svfc::core svsim_plant)
+endif()
 
 svfc_test(closed_loop_tests LABEL closed_loop
   SOURCES sim_host/closed_loop_test.cpp
