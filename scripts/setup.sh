@@ -5,7 +5,16 @@ set -euo pipefail
 what="${1:-host}"
 host_pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libgtest-dev libgmock-dev
            libbenchmark-dev libcli11-dev libtomlplusplus-dev python3-matplotlib valgrind)
-pkgs=("${host_pkgs[@]}")
+vm_pkgs=(qemu-system-x86 qemu-utils linux-image-amd64 busybox-static can-utils iproute2 cpio xz-utils kmod)
+cross_pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+            g++-aarch64-linux-gnu qemu-user-static)
+case "$what" in
+  host) pkgs=("${host_pkgs[@]}") ;;
+  vm) pkgs=("${vm_pkgs[@]}") ;;
+  cross) pkgs=("${cross_pkgs[@]}") ;;
+  all) pkgs=("${host_pkgs[@]}" "${vm_pkgs[@]}" "${cross_pkgs[@]}") ;;
+  *) echo "setup: unknown set '$what' (host|vm|cross|all)" >&2; exit 2 ;;
+esac
 missing=()
 for p in "${pkgs[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
