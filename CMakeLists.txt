@@ -23,9 +23,11 @@ if(SVFC_SANITIZE)
 endif()
 
 add_subdirectory(firmware)
+add_subdirectory(hal)
 if(SVFC_BUILD_SIM)
   add_subdirectory(sim_host)
 endif()
+add_subdirectory(firmware/app)
 
 if(SVFC_BUILD_TESTS)
   enable_testing()

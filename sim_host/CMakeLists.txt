@@ -13,9 +13,9 @@ target_include_directories(svsim_config PUBLIC config/include)
 target_link_libraries(svsim_config PUBLIC svsim_plant svfc::core PRIVATE tomlplusplus::tomlplusplus)
 svfc_warnings(svsim_config)
 
-add_library(svsim_output STATIC output/src/csv.cpp output/src/step_record.cpp)
+add_library(svsim_output STATIC output/src/csv.cpp output/src/step_record.cpp output/src/traffic.cpp)
 target_include_directories(svsim_output PUBLIC output/include)
-target_link_libraries(svsim_output PUBLIC svsim_plant)
+target_link_libraries(svsim_output PUBLIC svsim_plant svfc::hal_api PRIVATE svfc::can_protocol)
 svfc_warnings(svsim_output)
 
 add_library(svsim_scenarios STATIC scenarios/src/scenario.cpp)
@@ -23,9 +23,15 @@ target_include_directories(svsim_scenarios PUBLIC scenarios/include)
 target_link_libraries(svsim_scenarios PUBLIC svsim_plant svfc::core PRIVATE svsim_config)
 svfc_warnings(svsim_scenarios)
 
-add_library(svsim_runners STATIC runners/src/open_loop.cpp runners/src/closed_loop.cpp)
+add_library(svsim_nodes STATIC nodes/src/nodes.cpp)
+target_include_directories(svsim_nodes PUBLIC nodes/include)
+target_link_libraries(svsim_nodes PUBLIC svsim_plant svfc::core svfc::can_protocol)
+svfc_warnings(svsim_nodes)
+
+add_library(svsim_runners STATIC runners/src/open_loop.cpp runners/src/closed_loop.cpp runners/src/hil.cpp)
 target_include_directories(svsim_runners PUBLIC runners/include)
-target_link_libraries(svsim_runners PUBLIC svsim_config svsim_output svsim_scenarios svfc::core)
+target_link_libraries(svsim_runners PUBLIC svsim_config svsim_output svsim_scenarios svsim_nodes svfc::core
+  PRIVATE svfc::app svfc_hal_socketcan)
 svfc_warnings(svsim_runners)
 
 add_library(svsim_app STATIC app/src/commands.cpp)

@@ -10,6 +10,7 @@
 
 #include "svsim/config/sim_config.hpp"
 #include "svsim/runners/closed_loop.hpp"
+#include "svsim/runners/hil.hpp"
 #include "svsim/runners/open_loop.hpp"
 
 namespace svsim {
@@ -76,6 +77,7 @@ struct RunCommand {
   std::string scalar = "double";
   std::string out_dir;
   bool quiet = false;
+  bool codec = false;
 };
 
 void add_run_options(CLI::App& app, RunCommand& rc) {
@@ -89,6 +91,16 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
   app.add_option("--scalar", rc.scalar, "Controller arithmetic: double (host) | float (board)")->capture_default_str();
   app.add_option("--out-dir", rc.out_dir, "Write trace.csv and summary.json here")->required();
   app.add_flag("--quiet", rc.quiet, "Do not print the summary table");
+}
+
+/// Write the run's outputs; shared by run and hil.
+void write_outputs(const RunCommand& rc, const RunSummary& s, const std::string& trace_path) {
+  const std::string summary_path = rc.out_dir + "/summary.json";
+  std::ofstream js(summary_path);
+  write_summary_json(js, s);
+  if (!js) throw std::runtime_error("cannot write " + summary_path);
+  if (!rc.quiet) print_summary_table(std::cout, s);
+  std::cout << "wrote " << trace_path << " and " << summary_path << '\n';
 }
 
 Settings run_flags(const RunCommand& rc) {
@@ -114,6 +126,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   const SimConfig cfg = build_config(m, scenario_settings(sc), run_flags(rc));
   ClosedLoopOptions opt;
   opt.duration_s = rc.duration_s > 0.0 ? rc.duration_s : sc.duration_s;
+  opt.codec = rc.codec;
   if (rc.scalar == "float") opt.scalar = Scalar::single;
   else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
   std::filesystem::create_directories(rc.out_dir);
@@ -122,11 +135,47 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   if (!trace) throw std::runtime_error("cannot write " + trace_path);
   TraceWriter writer(trace);
   const RunSummary s = run_closed_loop(cfg, sc, opt, [&writer](const StepRecord& r) { writer.write(r); });
-  const std::string summary_path = rc.out_dir + "/summary.json";
-  std::ofstream js(summary_path);
-  write_summary_json(js, s);
-  if (!rc.quiet) print_summary_table(std::cout, s);
-  std::cout << "wrote " << trace_path << " and " << summary_path << '\n';
+  write_outputs(rc, s, trace_path);
+  return kExitOk;
+}
+
+struct HilCommand {
+  HilOptions opt;
+  std::string timing = "lockstep";
+  double actuator_timeout_ms = 150.0;
+  bool no_candump = false;
+};
+
+void add_hil_options(CLI::App& app, HilCommand& h) {
+  app.add_option("--can", h.opt.ifname, "CAN interface")->capture_default_str();
+  app.add_option("--timing", h.timing, "lockstep (deterministic, as fast as possible) | realtime (wall clock)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
+  app.add_option("--firmware", h.opt.firmware_path, "svfc binary (default: the one built next to svsim)");
+  app.add_option("--bitrate", h.opt.bitrate_bit_s, "Nominal bitrate for the bus load, bit/s")->capture_default_str();
+  app.add_option("--keepalive-ms", h.opt.keepalive_ms, "Firmware: longest actuator silence")->capture_default_str();
+  app.add_option("--status-ms", h.opt.status_ms, "Firmware: status frame period")->capture_default_str();
+  app.add_option("--actuator-timeout-ms", h.actuator_timeout_ms, "Actuator nodes go neutral after this silence")->capture_default_str();
+  app.add_option("--inject-every", h.opt.inject_every_steps, "Put one malformed frame on the bus every N steps (0: none)");
+  app.add_flag("--no-candump", h.no_candump, "Do not write DIR/candump.log");
+  app.add_option("--peer-timeout", h.opt.peer_timeout_s, "Seconds before a silent peer is declared dead")->capture_default_str();
+}
+
+int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
+  const Scenario& sc = find_scenario(rc.scenario);
+  const SimConfig cfg = build_config(m, scenario_settings(sc), run_flags(rc));
+  h.opt.duration_s = rc.duration_s > 0.0 ? rc.duration_s : sc.duration_s;
+  h.opt.timing = h.timing == "realtime" ? Timing::realtime : Timing::lockstep;
+  if (rc.scalar != "float" && rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
+  h.opt.scalar = rc.scalar;
+  h.opt.actuator_nodes.timeout_s = h.actuator_timeout_ms * 1e-3;
+  std::filesystem::create_directories(rc.out_dir);
+  if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
+  const std::string trace_path = rc.out_dir + "/trace.csv";
+  std::ofstream trace(trace_path);
+  if (!trace) throw std::runtime_error("cannot write " + trace_path);
+  TraceWriter writer(trace);
+  const RunSummary s = run_hil(cfg, sc, h.opt, [&writer](const StepRecord& r) { writer.write(r); });
+  write_outputs(rc, s, trace_path);
   return kExitOk;
 }
 
@@ -163,6 +212,16 @@ int svsim_main(int argc, char** argv) {
   RunCommand rc;
   add_run_options(*run, rc);
   add_model_options(*run, run_model);
+  run->add_flag("--codec", rc.codec, "Quantise sensors and commands through the CAN codec (compare with hil)");
+
+  // hil
+  CLI::App* hil = app.add_subcommand("hil", "Host-in-the-loop: svfc as a second process, talking only over SocketCAN");
+  ModelOptions hil_model;
+  RunCommand hil_rc;
+  HilCommand hc;
+  add_run_options(*hil, hil_rc);
+  add_model_options(*hil, hil_model);
+  add_hil_options(*hil, hc);
 
   CLI::App* keys = app.add_subcommand("keys", "List every configuration key with its default and meaning");
 
@@ -175,6 +234,7 @@ int svsim_main(int argc, char** argv) {
   try {
     if (keys->parsed()) return cmd_keys();
     if (run->parsed()) return cmd_run(rc, run_model);
+    if (hil->parsed()) return cmd_hil(hil_rc, hc, hil_model);
     if (ol->parsed()) {
       const SimConfig cfg = build_config(ol_model, {}, {});
       if (!initial_attitude.empty()) ol_opt.initial_euler_rad = parse_triple(initial_attitude, "--initial-attitude");

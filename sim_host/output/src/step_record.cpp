@@ -129,6 +129,7 @@ void print_summary_table(std::ostream& out, const RunSummary& s) {
   out << " deg\n";
   for (const auto& [k, v] : s.held_steps) out << "  held steps (" << k << ")  " << v << '\n';
   out.flags(flags);
+  out << s.extra_text;
 }
 
 }  // namespace svsim

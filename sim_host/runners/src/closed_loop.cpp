@@ -4,6 +4,7 @@
 
 #include "svfc/core/controller.hpp"
 #include "svfc/model/kinematics.hpp"
+#include "svsim/nodes/nodes.hpp"
 
 namespace svsim {
 
@@ -40,12 +41,18 @@ RunSummary run(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions
   State x = initial_state(cfg.plant, sc.initial_euler_rad);
   SummaryBuilder summary(sc.name, dt);
   Vec5 u_cmd = Vec5::Zero();
+  SensorNode sensor;
   for (long k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * dt;
     const svfc::core::Reference<T> ref = reference.at(t);
-    const svfc::core::StepResult<T> r = controller.step(measure<T>(x), ref);
+    svfc::core::Measurement<T> m = measure<T>(x);
+    if (opt.codec) {
+      (void)sensor.frames(x);
+      m = measurement_of<T>(sensor.last_decoded());
+    }
+    const svfc::core::StepResult<T> r = controller.step(m, ref);
     if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
-    if (r.send) u_cmd = r.u_rad.template cast<double>();
+    if (r.send) u_cmd = opt.codec ? quantized_command(r.u_rad.template cast<double>()) : r.u_rad.template cast<double>();
     actuators.command(u_cmd);
 
     StepRecord rec;

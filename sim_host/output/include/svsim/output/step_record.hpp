@@ -48,6 +48,7 @@ struct RunSummary {
   Vec5 max_abs_actuator_rad = Vec5::Zero();
   std::map<std::string, long> held_steps;  ///< Non-ok controller statuses, by name.
   std::string extra_json;                  ///< Further members (without braces), e.g. "\"can\": {...}".
+  std::string extra_text;                  ///< Further lines for the table on stdout.
 };
 
 /// Accumulates StepRecords into a RunSummary; O(1) per record except the event-time list.

@@ -15,6 +15,9 @@ enum class Scalar { single, double_ };
 struct ClosedLoopOptions {
   double duration_s = 10.0;
   Scalar scalar = Scalar::double_;  ///< float = the board's arithmetic.
+  /// Pass measurements and commands through the CAN codec (fixed-point quantisation), exactly as the
+  /// host-in-the-loop run does, so the two can be compared frame for frame.
+  bool codec = false;
 };
 
 /// Called once per control step, in order.

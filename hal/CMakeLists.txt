@@ -1,0 +1,24 @@
+# hal/: the bus seam. include/ holds only interfaces (frame, bus, CRC); can/ the protocol codec and the
+# DBC that describes it; backends are siblings: socketcan/ (Linux), inprocess/ (tests).
+add_library(svfc_hal_api INTERFACE)
+target_include_directories(svfc_hal_api INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(svfc_hal_api INTERFACE svfc::common)
+add_library(svfc::hal_api ALIAS svfc_hal_api)
+
+add_library(svfc_can_protocol STATIC can/src/protocol.cpp can/src/wire.cpp)
+target_include_directories(svfc_can_protocol PUBLIC can/include)
+target_link_libraries(svfc_can_protocol PUBLIC svfc::hal_api PRIVATE svfc_embedded_flags)
+svfc_warnings(svfc_can_protocol)
+add_library(svfc::can_protocol ALIAS svfc_can_protocol)
+
+add_library(svfc_hal_inprocess STATIC inprocess/src/inprocess_bus.cpp)
+target_include_directories(svfc_hal_inprocess PUBLIC inprocess/include)
+target_link_libraries(svfc_hal_inprocess PUBLIC svfc::hal_api PRIVATE svfc_embedded_flags)
+svfc_warnings(svfc_hal_inprocess)
+
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_library(svfc_hal_socketcan STATIC socketcan/src/socketcan_bus.cpp)
+  target_include_directories(svfc_hal_socketcan PUBLIC socketcan/include)
+  target_link_libraries(svfc_hal_socketcan PUBLIC svfc::hal_api PRIVATE svfc_embedded_flags)
+  svfc_warnings(svfc_hal_socketcan)
+endif()

@@ -1,0 +1,137 @@
+// The svfc CAN protocol: frame IDs, layouts, fixed-point scaling, CRC-8 and alive counter.
+// hal/can/svfc.dbc describes exactly these frames; tests/hal/dbc_test.cpp keeps the two in agreement.
+//
+// Every frame: byte 0 = CRC-8 SAE J1850 over the data ID (CAN ID low byte, then high byte) and bytes
+// 1..len-1 (as AUTOSAR E2E profile 1); byte 1 bits 0-3 = alive counter (0..15, +1 per frame per ID),
+// bits 4-7 = flags; signals little-endian (Intel) two's complement from byte 2.
+//
+// | ID          | frame              | len | signals (raw int16 unless noted)                       |
+// | 0x0A0       | ACT_CMD_CAV        | 4   | deflection_rad, LSB 1e-3 rad, +-32.767 rad             |
+// | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 4   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)   |
+// | 0x110       | SENS_ATTITUDE      | 8   | phi, theta, psi, LSB 1e-4 rad, +-3.2767 rad            |
+// | 0x111       | SENS_RATES         | 8   | p, q, r, LSB 1e-3 rad/s, +-32.767 rad/s                |
+// | 0x112       | SENS_VELOCITY      | 8   | v, w, LSB 1e-2 m/s, +-327.67 m/s; sample_seq uint16    |
+// | 0x1F0       | FC_STATUS          | 8   | status u8, mode u8, events u16, rx_rejected u16        |
+// Raw -32768 (0x8000) is "not available" and always rejected. Actuator flag bit 4: keepalive (a repeat of
+// the held command, not a new event). Sensor flag bit 4: a value was saturated at the range limit.
+// The three sensor frames of one sample carry the same alive counter; that is how a receiver groups them.
+#pragma once
+
+#include <cstdint>
+
+#include "svfc/hal/can_frame.hpp"
+#include "svfc/status.hpp"
+
+namespace svfc::hal::can {
+
+inline constexpr std::uint32_t kActuatorBaseId = 0x0A0;
+inline constexpr std::uint32_t kActuatorCount = 5;
+inline constexpr std::uint32_t kSensorAttitudeId = 0x110;
+inline constexpr std::uint32_t kSensorRatesId = 0x111;
+inline constexpr std::uint32_t kSensorVelocityId = 0x112;
+inline constexpr std::uint32_t kFirmwareStatusId = 0x1F0;
+
+inline constexpr std::uint8_t kActuatorLen = 4;
+inline constexpr std::uint8_t kSensorLen = 8;
+inline constexpr std::uint8_t kStatusLen = 8;
+
+inline constexpr double kDeflectionLsbRad = 1e-3;
+inline constexpr double kAttitudeLsbRad = 1e-4;
+inline constexpr double kRateLsbRadS = 1e-3;
+inline constexpr double kVelocityLsbMS = 1e-2;
+inline constexpr std::int16_t kRawNotAvailable = -32768;
+inline constexpr std::int32_t kRawMax = 32767;
+
+inline constexpr std::uint8_t kFlagKeepalive = 0x1;  ///< Actuator frames (flags nibble bit 0).
+inline constexpr std::uint8_t kFlagSaturated = 0x1;  ///< Sensor frames.
+
+static_assert(kActuatorBaseId + kActuatorCount - 1 < kSensorAttitudeId, "actuator IDs must win arbitration");
+static_assert(kFirmwareStatusId <= kMaxStandardId, "11-bit IDs");
+
+[[nodiscard]] constexpr bool is_actuator_id(std::uint32_t id) noexcept {
+  return id >= kActuatorBaseId && id < kActuatorBaseId + kActuatorCount;
+}
+
+struct ActuatorCommand {
+  std::uint8_t index = 0;        ///< 0 cavitator, 1..4 fins.
+  double deflection_rad = 0.0;
+  bool keepalive = false;
+};
+
+struct SensorAttitude {
+  double phi_rad = 0.0, theta_rad = 0.0, psi_rad = 0.0;
+  bool saturated = false;
+};
+struct SensorRates {
+  double p_rad_s = 0.0, q_rad_s = 0.0, r_rad_s = 0.0;
+  bool saturated = false;
+};
+struct SensorVelocity {
+  double v_m_s = 0.0, w_m_s = 0.0;
+  std::uint16_t sample_seq = 0;
+  bool saturated = false;
+};
+struct FirmwareStatus {
+  Status last_status = Status::ok;
+  std::uint8_t mode = 0;             ///< bit 0 trigger enabled, bit 1 sensor timeout, bit 2 holding.
+  std::uint16_t events = 0;          ///< Trigger events, modulo 65536.
+  std::uint16_t rx_rejected = 0;     ///< Rejected frames, saturating.
+};
+
+// Encoders: fill `out` completely (ID, len, CRC, counter). Cost O(len).
+/// bad_frame when index > 4, the value is not finite or outside +-32.767 rad (nothing is written then).
+[[nodiscard]] Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept;
+/// Sensor values outside their range are saturated and flagged; non-finite values are bad_frame.
+[[nodiscard]] Status encode(const SensorAttitude& m, std::uint8_t counter, CanFrame& out) noexcept;
+[[nodiscard]] Status encode(const SensorRates& m, std::uint8_t counter, CanFrame& out) noexcept;
+[[nodiscard]] Status encode(const SensorVelocity& m, std::uint8_t counter, CanFrame& out) noexcept;
+[[nodiscard]] Status encode(const FirmwareStatus& m, std::uint8_t counter, CanFrame& out) noexcept;
+
+// Decoders: check ID, length (bad_frame) and CRC (bad_crc), then the values (bad_frame for a raw
+// "not available"); on success fill `m` and `counter`. On failure `m` is untouched. O(len).
+[[nodiscard]] Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, SensorAttitude& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, SensorRates& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, SensorVelocity& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, FirmwareStatus& m, std::uint8_t& counter) noexcept;
+
+/// The CRC byte a frame must carry (over data ID and bytes 1..len-1).
+[[nodiscard]] std::uint8_t frame_crc(const CanFrame& f) noexcept;
+
+/// Alive-counter check for one ID (E2E profile 1 style). A repeated counter, or a jump of more than
+/// kMaxDelta, is bad_counter and leaves the committed state unchanged; after a genuine gap the receiver
+/// re-synchronises once kResyncFrames consecutive frames continue a new sequence.
+class SequenceCheck {
+ public:
+  static constexpr std::uint8_t kMaxDelta = 3;
+  static constexpr std::uint8_t kResyncFrames = 3;
+
+  /// ok when `counter` may be accepted now; the caller then commit()s it if the frame is valid otherwise.
+  [[nodiscard]] Status check(std::uint8_t counter) noexcept;
+  void commit(std::uint8_t counter) noexcept;
+  /// Frames lost before the last committed one (sum of delta - 1).
+  [[nodiscard]] std::uint32_t lost() const noexcept { return lost_; }
+
+ private:
+  bool primed_ = false;
+  std::uint8_t last_ = 0;
+  std::uint8_t pending_delta_ = 0;
+  bool candidate_valid_ = false;
+  std::uint8_t candidate_ = 0;
+  std::uint8_t candidate_run_ = 0;
+  std::uint32_t lost_ = 0;
+};
+
+/// Why receivers rejected frames, per kind.
+struct RxRejects {
+  std::uint32_t bad_length = 0;
+  std::uint32_t bad_crc = 0;
+  std::uint32_t bad_counter = 0;
+  std::uint32_t unknown_id = 0;
+  std::uint32_t out_of_range = 0;
+  [[nodiscard]] std::uint32_t total() const noexcept {
+    return bad_length + bad_crc + bad_counter + unknown_id + out_of_range;
+  }
+};
+
+}  // namespace svfc::hal::can

@@ -1,0 +1,84 @@
+// The simulator's emulated bus nodes: the sensor node (an AHRS/INS publishing attitude, rates and body
+// velocity at the control rate) and the five actuator nodes (each applies its last valid command and goes
+// to neutral when no valid command or keepalive arrives within the timeout).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "svfc/core/controller.hpp"
+#include "svfc/hal/can/protocol.hpp"
+#include "svsim/plant/actuators.hpp"
+#include "svsim/plant/plant.hpp"
+
+namespace svsim {
+
+/// The three sensor messages of one sample (angles wrapped to (-pi, pi], as an AHRS reports them).
+struct SensorSample {
+  svfc::hal::can::SensorAttitude attitude;
+  svfc::hal::can::SensorRates rates;
+  svfc::hal::can::SensorVelocity velocity;
+};
+
+[[nodiscard]] SensorSample sample_of(const State& x, std::uint16_t seq);
+
+/// What the firmware sees of a sample after the codec (encode then decode): the quantised measurement.
+template <typename T> [[nodiscard]] svfc::core::Measurement<T> measurement_of(const SensorSample& s) {
+  svfc::core::Measurement<T> m;
+  m.euler_rad = svfc::core::Vec3<T>(T(s.attitude.phi_rad), T(s.attitude.theta_rad), T(s.attitude.psi_rad));
+  m.omega_body_rad_s = svfc::core::Vec3<T>(T(s.rates.p_rad_s), T(s.rates.q_rad_s), T(s.rates.r_rad_s));
+  m.v_body_m_s = T(s.velocity.v_m_s);
+  m.w_body_m_s = T(s.velocity.w_m_s);
+  return m;
+}
+
+class SensorNode {
+ public:
+  /// The frames of the sample of state x; all three carry the same alive counter.
+  [[nodiscard]] std::array<svfc::hal::CanFrame, 3> frames(const State& x);
+  /// The decoded form of the last frames(): bit-identical to what a receiver decodes.
+  [[nodiscard]] const SensorSample& last_decoded() const { return decoded_; }
+  [[nodiscard]] std::uint16_t seq() const { return seq_; }
+
+ private:
+  std::uint8_t counter_ = 0;
+  std::uint16_t seq_ = 0;
+  SensorSample decoded_{};
+};
+
+/// Round-trip a command through the actuator frame codec (what an actuator node applies).
+[[nodiscard]] Vec5 quantized_command(const Vec5& u_rad);
+
+struct ActuatorNodeConfig {
+  double timeout_s = 0.15;          ///< No valid command or keepalive for this long: go to neutral.
+  double accept_limit_rad = 32.0;   ///< Commands beyond this are out of range and rejected.
+};
+
+struct ActuatorNodeCounters {
+  std::uint64_t accepted = 0, keepalives = 0, timeouts = 0;
+  svfc::hal::can::RxRejects rejects{};
+};
+
+class ActuatorNodes {
+ public:
+  ActuatorNodes(const ActuatorNodeConfig& cfg, const Vec5& neutral_rad);
+  enum class Outcome { not_for_us, accepted, keepalive, rejected };
+  /// Validate one frame (ID, length, CRC, counter, range); a rejected frame changes nothing.
+  Outcome handle(const svfc::hal::CanFrame& f, double t_s);
+  /// Apply the timeout at time t.
+  void tick(double t_s);
+  [[nodiscard]] const Vec5& command_rad() const { return command_; }
+  [[nodiscard]] const ActuatorNodeCounters& counters() const { return counters_; }
+  [[nodiscard]] bool any_neutral() const;
+
+ private:
+  ActuatorNodeConfig cfg_;
+  Vec5 neutral_;
+  Vec5 command_;
+  std::array<svfc::hal::can::SequenceCheck, 5> seq_{};
+  std::array<double, 5> last_valid_t_{};
+  std::array<bool, 5> live_{};
+  ActuatorNodeCounters counters_{};
+};
+
+}  // namespace svsim

@@ -1,0 +1,55 @@
+// Bus traffic accounting for host-in-the-loop runs: frames, payload bytes and wire bits (exact bit
+// stuffing) per ID and per kind, the bus load, the periodic baseline and the reduction; and a candump
+// `-l` log that can-utils' canplayer replays.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "svfc/hal/can_frame.hpp"
+
+namespace svsim {
+
+enum class FrameKind { sensor, actuator, keepalive, status, injected };
+
+class TrafficMeter {
+ public:
+  void record(const svfc::hal::CanFrame& f, FrameKind kind);
+  /// The periodic baseline: the held command sent every step as actuator frames (exact bits).
+  void record_baseline(const svfc::hal::CanFrame& f);
+  /// The `"can": {...}` member of summary.json.
+  [[nodiscard]] std::string json(double duration_s, double bitrate_bit_s, const std::string& extra) const;
+  [[nodiscard]] std::uint64_t frames(FrameKind k) const;
+  [[nodiscard]] std::uint64_t bits(FrameKind k) const;
+  [[nodiscard]] std::uint64_t total_bits() const;
+  [[nodiscard]] std::uint64_t baseline_frames() const { return baseline_frames_; }
+  [[nodiscard]] std::uint64_t baseline_bits() const { return baseline_bits_; }
+
+ private:
+  struct PerId {
+    std::uint64_t frames = 0, payload_bytes = 0, bits = 0;
+  };
+  std::map<std::uint32_t, PerId> by_id_;
+  std::map<FrameKind, PerId> by_kind_;
+  std::uint64_t baseline_frames_ = 0, baseline_bits_ = 0;
+};
+
+/// Writes `(sec.usec) IFACE ID#DATA` lines (candump -l); the file is flushed on close.
+class CandumpLog {
+ public:
+  CandumpLog(const std::string& path, std::string iface, double epoch_s);
+  ~CandumpLog();
+  CandumpLog(const CandumpLog&) = delete;
+  CandumpLog& operator=(const CandumpLog&) = delete;
+  void write(double t_s, const svfc::hal::CanFrame& f);
+  [[nodiscard]] bool ok() const { return file_ != nullptr; }
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::string iface_;
+  double epoch_s_;
+};
+
+}  // namespace svsim

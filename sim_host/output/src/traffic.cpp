@@ -1,0 +1,93 @@
+#include "svsim/output/traffic.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "svfc/hal/can/wire.hpp"
+
+namespace svsim {
+
+void TrafficMeter::record(const svfc::hal::CanFrame& f, FrameKind kind) {
+  const std::uint32_t b = svfc::hal::can::classic_frame_bits(f);
+  for (PerId* p : {&by_id_[f.id], &by_kind_[kind]}) {
+    ++p->frames;
+    p->payload_bytes += f.len;
+    p->bits += b;
+  }
+}
+
+void TrafficMeter::record_baseline(const svfc::hal::CanFrame& f) {
+  ++baseline_frames_;
+  baseline_bits_ += svfc::hal::can::classic_frame_bits(f);
+}
+
+std::uint64_t TrafficMeter::frames(FrameKind k) const {
+  const auto it = by_kind_.find(k);
+  return it == by_kind_.end() ? 0 : it->second.frames;
+}
+std::uint64_t TrafficMeter::bits(FrameKind k) const {
+  const auto it = by_kind_.find(k);
+  return it == by_kind_.end() ? 0 : it->second.bits;
+}
+std::uint64_t TrafficMeter::total_bits() const {
+  std::uint64_t n = 0;
+  for (const auto& [k, v] : by_kind_) n += v.bits;
+  return n;
+}
+
+std::string TrafficMeter::json(double duration_s, double bitrate, const std::string& extra) const {
+  std::ostringstream os;
+  os.precision(10);
+  const auto pct = [](double a, double b) { return b > 0 ? 100.0 * a / b : 0.0; };
+  const std::uint64_t act = frames(FrameKind::actuator), keep = frames(FrameKind::keepalive);
+  const std::uint64_t act_bits = bits(FrameKind::actuator) + bits(FrameKind::keepalive);
+  os << "\"can\": {\n    \"bitrate_bit_s\": " << bitrate << ", \"duration_s\": " << duration_s << ",\n    \"frames_by_id\": {";
+  bool first = true;
+  for (const auto& [id, p] : by_id_) {
+    char name[8];
+    std::snprintf(name, sizeof name, "0x%03X", static_cast<unsigned>(id));
+    os << (first ? "" : ", ") << "\"" << name << "\": {\"frames\": " << p.frames << ", \"payload_bytes\": " << p.payload_bytes
+       << ", \"bits\": " << p.bits << "}";
+    first = false;
+  }
+  os << "},\n    \"actuator_frames\": " << act << ", \"keepalive_frames\": " << keep
+     << ", \"sensor_frames\": " << frames(FrameKind::sensor) << ", \"status_frames\": " << frames(FrameKind::status)
+     << ", \"injected_frames\": " << frames(FrameKind::injected) << ",\n    \"bits\": {\"actuator\": " << bits(FrameKind::actuator)
+     << ", \"keepalive\": " << bits(FrameKind::keepalive) << ", \"sensor\": " << bits(FrameKind::sensor)
+     << ", \"status\": " << bits(FrameKind::status) << ", \"injected\": " << bits(FrameKind::injected)
+     << ", \"total\": " << total_bits() << "},\n    \"bus_load_percent\": " << pct(static_cast<double>(total_bits()), duration_s * bitrate)
+     << ", \"actuator_bus_load_percent\": " << pct(static_cast<double>(act_bits), duration_s * bitrate)
+     << ",\n    \"periodic_baseline\": {\"actuator_frames\": " << baseline_frames_ << ", \"actuator_bits\": " << baseline_bits_
+     << ", \"actuator_bus_load_percent\": " << pct(static_cast<double>(baseline_bits_), duration_s * bitrate) << "},\n"
+     << "    \"reduction_percent\": {\"actuator_frames\": "
+     << (baseline_frames_ ? 100.0 * (1.0 - static_cast<double>(act + keep) / static_cast<double>(baseline_frames_)) : 0.0)
+     << ", \"actuator_bits\": "
+     << (baseline_bits_ ? 100.0 * (1.0 - static_cast<double>(act_bits) / static_cast<double>(baseline_bits_)) : 0.0)
+     << ", \"note\": \"triggered + keepalive frames against the same controller sending every step\"}";
+  if (!extra.empty()) os << ",\n    " << extra;
+  os << "\n  }";
+  return os.str();
+}
+
+CandumpLog::CandumpLog(const std::string& path, std::string iface, double epoch_s)
+    : file_(std::fopen(path.c_str(), "w")), iface_(std::move(iface)), epoch_s_(epoch_s) {}
+
+CandumpLog::~CandumpLog() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+void CandumpLog::write(double t_s, const svfc::hal::CanFrame& f) {
+  if (file_ == nullptr) return;
+  const double t = epoch_s_ + t_s;
+  auto sec = static_cast<long long>(std::floor(t));
+  auto usec = static_cast<long long>(std::llround((t - static_cast<double>(sec)) * 1e6));
+  if (usec >= 1000000) {
+    ++sec;
+    usec -= 1000000;
+  }
+  std::fprintf(file_, "(%010lld.%06lld) %s %03X#", sec, usec, iface_.c_str(), static_cast<unsigned>(f.id));
+  for (std::size_t i = 0; i < f.len; ++i) std::fprintf(file_, "%02X", f.data[i]);
+  std::fputc('\n', file_);
+}
+
+}  // namespace svsim
