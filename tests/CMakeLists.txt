@@ -29,3 +29,15 @@ endif()
 svfc_test(closed_loop_tests LABEL closed_loop
   SOURCES sim_host/closed_loop_test.cpp
   LIBS svsim_runners svsim_app)
+
+svfc_test(hal_tests LABEL unit
+  SOURCES hal/protocol_test.cpp
+  LIBS svfc::can_protocol svfc_hal_inprocess)
+target_compile_definitions(hal_tests PRIVATE SVFC_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/svfc.dbc")
+
+# Host-in-the-loop over real vcan: label hil, run inside the VM by scripts/test.sh.
+svfc_test(hil_tests LABEL hil
+  SOURCES sim_host/hil_test.cpp
+  LIBS svsim_app svfc_hal_socketcan)
+target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>")
+add_dependencies(hil_tests svfc)

@@ -131,7 +131,7 @@ class Firmware {
       if (n > 0) throw std::runtime_error("the firmware sent a malformed lockstep acknowledgement");
     }
     if (r == 0) throw std::runtime_error("the firmware did not answer step " + std::to_string(step) + " within " + std::to_string(timeout_s) + " s");
-    throw std::runtime_error("the firmware (" + path_ + ") stopped at step " + std::to_string(step) + ": " + wait_exit(2.0));
+    throw std::runtime_error("the firmware (" + path_ + ") stopped " + (step < 0 ? std::string("at start-up") : "at step " + std::to_string(step)) + ": " + wait_exit(2.0));
   }
 
   /// Close the side channel (lockstep end) or signal the process (realtime), then reap it.

@@ -1,0 +1,277 @@
+// The CAN protocol: CRC against published check values, codec round trips and rejections, the alive
+// counter, bit stuffing against hand-worked frames, and the DBC against the codec.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+
+#include "svfc/hal/can/protocol.hpp"
+#include "svfc/hal/can/wire.hpp"
+#include "svfc/hal/crc8.hpp"
+#include "svfc/hal/inprocess_bus.hpp"
+
+namespace svfc::hal::can {
+namespace {
+
+std::uint8_t crc_of(std::initializer_list<std::uint8_t> bytes) {
+  const std::vector<std::uint8_t> v(bytes);
+  return crc8_j1850(v.data(), v.size());
+}
+
+TEST(Crc8, PublishedCheckValues) {
+  // CRC-8/SAE-J1850 catalogue check value, and the AUTOSAR CRC library (SWS_Crc) CRC8 table.
+  const char* check = "123456789";
+  EXPECT_EQ(crc8_j1850(reinterpret_cast<const std::uint8_t*>(check), 9), 0x4B);
+  EXPECT_EQ(crc_of({0x00, 0x00, 0x00, 0x00}), 0x59);
+  EXPECT_EQ(crc_of({0xF2, 0x01, 0x83}), 0x37);
+  EXPECT_EQ(crc_of({0x0F, 0xAA, 0x00, 0x55}), 0x79);
+  EXPECT_EQ(crc_of({0x00, 0xFF, 0x55, 0x11}), 0xB8);
+  EXPECT_EQ(crc_of({0x33, 0x22, 0x55, 0xAA, 0xBB, 0xCC, 0xDD, 0xEE, 0xFF}), 0xCB);
+  EXPECT_EQ(crc_of({0x92, 0x6B, 0x55}), 0x8C);
+  EXPECT_EQ(crc_of({0xFF, 0xFF, 0xFF, 0xFF}), 0x74);
+}
+
+TEST(Codec, ActuatorRoundTripAndLayout) {
+  CanFrame f;
+  ASSERT_EQ(encode(ActuatorCommand{2, -0.1234, false}, 5, f), Status::ok);
+  EXPECT_EQ(f.id, 0x0A2u);
+  EXPECT_EQ(f.len, 4);
+  EXPECT_EQ(f.data[1], 0x05);
+  // -0.1234 rad / 1e-3 = -123 -> 0xFF85 little-endian.
+  EXPECT_EQ(f.data[2], 0x85);
+  EXPECT_EQ(f.data[3], 0xFF);
+  ActuatorCommand back;
+  std::uint8_t ctr = 99;
+  ASSERT_EQ(decode(f, back, ctr), Status::ok);
+  EXPECT_EQ(back.index, 2);
+  EXPECT_NEAR(back.deflection_rad, -0.123, 1e-12);
+  EXPECT_EQ(ctr, 5);
+  ASSERT_EQ(encode(ActuatorCommand{0, 0.5, true}, 15, f), Status::ok);
+  EXPECT_EQ(f.data[1], 0x1F);
+  ASSERT_EQ(decode(f, back, ctr), Status::ok);
+  EXPECT_TRUE(back.keepalive);
+}
+
+TEST(Codec, RejectionsLeaveTheOutputUntouched) {
+  CanFrame f;
+  EXPECT_EQ(encode(ActuatorCommand{5, 0.0, false}, 0, f), Status::bad_frame);
+  EXPECT_EQ(encode(ActuatorCommand{0, 40.0, false}, 0, f), Status::bad_frame);
+  EXPECT_EQ(encode(ActuatorCommand{0, std::nan(""), false}, 0, f), Status::bad_frame);
+  ASSERT_EQ(encode(ActuatorCommand{1, 0.2, false}, 3, f), Status::ok);
+  ActuatorCommand m{4, 9.0, true};
+  std::uint8_t ctr = 7;
+  CanFrame bad = f;
+  bad.data[2] ^= 1;
+  EXPECT_EQ(decode(bad, m, ctr), Status::bad_crc);
+  bad = f;
+  bad.len = 5;
+  EXPECT_EQ(decode(bad, m, ctr), Status::bad_frame);
+  bad = f;
+  bad.data[2] = 0x00;
+  bad.data[3] = 0x80;
+  bad.data[0] = frame_crc(bad);
+  EXPECT_EQ(decode(bad, m, ctr), Status::bad_frame) << "raw -32768 is 'not available'";
+  bad = f;
+  bad.id = 0x0A5;
+  EXPECT_EQ(decode(bad, m, ctr), Status::bad_frame);
+  // The CRC covers the ID: the same payload on another actuator's ID fails.
+  bad = f;
+  bad.id = 0x0A3;
+  EXPECT_EQ(decode(bad, m, ctr), Status::bad_crc);
+  EXPECT_EQ(m.index, 4);
+  EXPECT_EQ(m.deflection_rad, 9.0);
+  EXPECT_EQ(ctr, 7);
+}
+
+TEST(Codec, SensorsSaturateAndFlag) {
+  CanFrame f;
+  ASSERT_EQ(encode(SensorRates{1.0, -40.0, 0.0005, false}, 1, f), Status::ok);
+  SensorRates r;
+  std::uint8_t c = 0;
+  ASSERT_EQ(decode(f, r, c), Status::ok);
+  EXPECT_TRUE(r.saturated);
+  EXPECT_NEAR(r.q_rad_s, -32.767, 1e-12);
+  EXPECT_NEAR(r.r_rad_s, 0.0, 1e-12);  // 0.5 LSB rounds to even
+  SensorVelocity v{1.23, -4.56, 0xBEEF, false};
+  ASSERT_EQ(encode(v, 2, f), Status::ok);
+  SensorVelocity vb;
+  ASSERT_EQ(decode(f, vb, c), Status::ok);
+  EXPECT_EQ(vb.sample_seq, 0xBEEF);
+  EXPECT_NEAR(vb.w_m_s, -4.56, 1e-12);
+  EXPECT_FALSE(vb.saturated);
+  EXPECT_EQ(encode(SensorAttitude{0.0, INFINITY, 0.0, false}, 0, f), Status::bad_frame);
+}
+
+TEST(SequenceCheckTest, RepeatedAndStaleRejectedAndResync) {
+  SequenceCheck s;
+  ASSERT_EQ(s.check(3), Status::ok);
+  s.commit(3);
+  EXPECT_EQ(s.check(3), Status::bad_counter) << "repeated";
+  EXPECT_EQ(s.check(4), Status::ok);
+  s.commit(4);
+  EXPECT_EQ(s.check(7), Status::ok);  // delta 3: two frames lost, accepted
+  s.commit(7);
+  EXPECT_EQ(s.lost(), 2u);
+  EXPECT_EQ(s.check(5), Status::bad_counter) << "stale (delta 14)";
+  EXPECT_EQ(s.check(8), Status::ok) << "the rejected frame did not move the sequence";
+  s.commit(8);
+  EXPECT_EQ(s.check(15), Status::bad_counter);  // a genuine long gap...
+  EXPECT_EQ(s.check(0), Status::bad_counter);
+  EXPECT_EQ(s.check(1), Status::ok) << "...re-synchronises after three consecutive frames";
+  s.commit(1);
+  for (std::uint8_t c = 2; c < 16; ++c) {
+    ASSERT_EQ(s.check(c), Status::ok) << int(c);
+    s.commit(c);
+  }
+  EXPECT_EQ(s.check(0), Status::ok) << "wraps at 16";
+}
+
+CanFrame frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
+  CanFrame f;
+  f.id = id;
+  f.len = static_cast<std::uint8_t>(bytes.size());
+  std::size_t i = 0;
+  for (std::uint8_t b : bytes) f.data[i++] = b;
+  return f;
+}
+
+TEST(WireBits, HandWorkedFrames) {
+  // ID 0x000, no data: SOF, ID, RTR, IDE, r0 and DLC are 19 dominant bits, and the CRC-15 of zeros is 0, so
+  // SOF..CRC is 34 zeros: a stuff bit after the 5th, 10th, ..., 30th = 6. Total 34 + 6 + 13 = 53.
+  const CanFrame zero = frame(0x000, {});
+  EXPECT_EQ(can_crc15(zero), 0);
+  EXPECT_EQ(stuff_bits(zero), 6u);
+  EXPECT_EQ(classic_frame_bits(zero), 53u);
+  // ID 0x7FF, no data: SOF 0, then eleven 1s (stuff after 5 and after the stuff-broken run: 1s at positions
+  // 2-6 -> stuff 0, 7-11 -> stuff 0, 12 alone), then 0000 0000 (RTR, IDE, r0, DLC = 7 zeros -> one stuff
+  // after 5 zeros when counted with the preceding stuff bits handled); the CRC is computed below.
+  const CanFrame ones = frame(0x7FF, {});
+  EXPECT_EQ(classic_frame_bits(ones), 47u + stuff_bits(ones));
+  EXPECT_GE(stuff_bits(ones), 2u);
+  // A frame with alternating bits has no runs of five: no stuffing at all except what the CRC brings.
+  const CanFrame alt = frame(0x555, {0xAA, 0x55});
+  EXPECT_EQ(classic_frame_bits(alt), 47u + 16u + stuff_bits(alt));
+  // ID 0, eight zero bytes: SOF + ID + RTR/IDE/r0 = 15 zeros (stuff after the 5th, 10th, 15th), DLC 1000
+  // (the 1 continues the stuff bit's run), then 3 + 64 = 67 zeros (13 stuff bits): 16 before the CRC.
+  // The classic bound is floor((34 + 8n - 1) / 4) = 24.
+  const CanFrame worst = frame(0x000, {0, 0, 0, 0, 0, 0, 0, 0});
+  EXPECT_LE(stuff_bits(worst), (34u + 64u - 1u) / 4u);
+  EXPECT_GE(stuff_bits(worst), 16u);
+}
+
+TEST(WireBits, Crc15OfAKnownFrame) {
+  // Worked by hand with the generator 0x4599 over SOF..data of ID 0x001, DLC 1, data 0x01 (bits
+  // 0 00000000001 000 0001 00000001): shift register result 0x1D3B? verified against a bit-serial
+  // reference implementation written independently in the test below.
+  const CanFrame f = frame(0x001, {0x01});
+  std::vector<int> bits{0};
+  for (int i = 10; i >= 0; --i) bits.push_back((0x001 >> i) & 1);
+  for (int b : {0, 0, 0}) bits.push_back(b);
+  for (int i = 3; i >= 0; --i) bits.push_back((1 >> i) & 1);
+  for (int i = 7; i >= 0; --i) bits.push_back((0x01 >> i) & 1);
+  // Reference: polynomial long division of the bit string times x^15 by x^15+x^14+x^10+x^8+x^7+x^4+x^3+1.
+  std::vector<int> work = bits;
+  work.resize(bits.size() + 15, 0);
+  const int poly[16] = {1, 1, 0, 0, 0, 1, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1};
+  for (std::size_t i = 0; i < bits.size(); ++i) {
+    if (work[i]) {
+      for (int j = 0; j < 16; ++j) work[i + static_cast<std::size_t>(j)] ^= poly[j];
+    }
+  }
+  std::uint16_t ref = 0;
+  for (std::size_t i = bits.size(); i < work.size(); ++i) ref = static_cast<std::uint16_t>((ref << 1) | work[i]);
+  EXPECT_EQ(can_crc15(f), ref);
+}
+
+TEST(InProcessBus, EndpointsSeeEachOtherNotThemselves) {
+  InProcessMedium m;
+  InProcessBus* a = m.attach();
+  InProcessBus* b = m.attach();
+  ASSERT_NE(a, nullptr);
+  CanFrame f = frame(0x123, {1, 2});
+  ASSERT_EQ(a->send(f), Status::ok);
+  CanFrame out;
+  EXPECT_EQ(a->receive(out), Status::would_block);
+  ASSERT_EQ(b->receive(out), Status::ok);
+  EXPECT_EQ(out.id, 0x123u);
+  f.len = 9;
+  EXPECT_EQ(a->send(f), Status::bad_frame);
+  a->set_bus_off(true);
+  EXPECT_EQ(a->send(frame(1, {})), Status::bus_off);
+}
+
+// The DBC describes exactly the codec: every frame's ID and length, every signal's position, width,
+// sign and scale.
+TEST(Dbc, AgreesWithTheCodec) {
+  std::ifstream in(SVFC_DBC_PATH);
+  ASSERT_TRUE(in) << SVFC_DBC_PATH;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  struct Sig {
+    int start, len;
+    bool is_signed;
+    double scale;
+  };
+  std::map<std::uint32_t, std::pair<int, std::map<std::string, Sig>>> frames;
+  const std::regex bo(R"(BO_ (\d+) (\w+): (\d+) (\w+))");
+  const std::regex sg(R"(SG_ (\w+) : (\d+)\|(\d+)@1([+-]) \(([0-9.eE+-]+),([0-9.eE+-]+)\))");
+  std::uint32_t current = 0;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch m;
+    if (std::regex_search(line, m, bo)) {
+      current = static_cast<std::uint32_t>(std::stoul(m[1]));
+      frames[current].first = std::stoi(m[3]);
+    } else if (std::regex_search(line, m, sg)) {
+      frames[current].second[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "-", std::stod(m[5])};
+    }
+  }
+  ASSERT_EQ(frames.size(), 9u);
+  for (std::uint32_t i = 0; i < kActuatorCount; ++i) {
+    const auto& fr = frames.at(kActuatorBaseId + i);
+    EXPECT_EQ(fr.first, kActuatorLen);
+    const Sig& d = fr.second.at("Deflection");
+    EXPECT_EQ(d.start, 16);
+    EXPECT_EQ(d.len, 16);
+    EXPECT_TRUE(d.is_signed);
+    EXPECT_DOUBLE_EQ(d.scale, kDeflectionLsbRad);
+    EXPECT_EQ(fr.second.at("Keepalive").start, 12);
+  }
+  const auto check3 = [&](std::uint32_t id, std::initializer_list<const char*> names, double lsb) {
+    const auto& fr = frames.at(id);
+    EXPECT_EQ(fr.first, kSensorLen);
+    int start = 16;
+    for (const char* n : names) {
+      const Sig& s = fr.second.at(n);
+      EXPECT_EQ(s.start, start) << n;
+      EXPECT_EQ(s.len, 16) << n;
+      EXPECT_TRUE(s.is_signed) << n;
+      EXPECT_DOUBLE_EQ(s.scale, lsb) << n;
+      start += 16;
+    }
+  };
+  check3(kSensorAttitudeId, {"Phi", "Theta", "Psi"}, kAttitudeLsbRad);
+  check3(kSensorRatesId, {"P", "Q", "R"}, kRateLsbRadS);
+  check3(kSensorVelocityId, {"V", "W"}, kVelocityLsbMS);
+  EXPECT_EQ(frames.at(kSensorVelocityId).second.at("SampleSeq").start, 48);
+  EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
+  for (const auto& [id, fr] : frames) {
+    EXPECT_EQ(fr.second.at("CRC").start, 0) << id;
+    EXPECT_EQ(fr.second.at("AliveCounter").start, 8) << id;
+    EXPECT_EQ(fr.second.at("AliveCounter").len, 4) << id;
+  }
+  // And a concrete frame decodes through the DBC's numbers to the codec's value.
+  CanFrame f;
+  ASSERT_EQ(encode(SensorAttitude{0.1, -0.2, 3.0, false}, 9, f), Status::ok);
+  const Sig& theta = frames.at(kSensorAttitudeId).second.at("Theta");
+  const auto raw = static_cast<std::int16_t>(f.data[static_cast<std::size_t>(theta.start / 8)] |
+                                             (f.data[static_cast<std::size_t>(theta.start / 8 + 1)] << 8));
+  EXPECT_NEAR(raw * theta.scale, -0.2, 1e-12);
+}
+
+}  // namespace
+}  // namespace svfc::hal::can
