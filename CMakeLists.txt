@@ -18,8 +18,12 @@ include(cmake/warnings.cmake)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 if(SVFC_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  add_link_options(-fsanitize=address,undefined)
+  # vptr checks need RTTI, which the firmware and hal libraries are built without.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
+  # GCC 12 reports false maybe-uninitialized errors inside libstdc++ (std::regex, std::function) when the
+  # sanitizers instrument it; the plain presets keep the warning.
+  add_compile_options(-Wno-maybe-uninitialized)
 endif()
 
 add_subdirectory(firmware)

@@ -41,3 +41,7 @@ svfc_test(hil_tests LABEL hil
   LIBS svsim_app svfc_hal_socketcan)
 target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>")
 add_dependencies(hil_tests svfc)
+
+svfc_test(firmware_app_tests LABEL unit
+  SOURCES firmware/control_node_test.cpp
+  LIBS svfc::app svfc_hal_inprocess)

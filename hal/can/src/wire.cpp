@@ -20,8 +20,8 @@ std::uint32_t raw_bits(const CanFrame& f, std::uint8_t (&bits)[128], bool with_c
   if (with_crc) {
     std::uint16_t crc = 0;
     for (std::uint32_t i = 0; i < n; ++i) {
-      const bool next = ((crc >> 14U) & 1U) != bits[i];
-      crc = static_cast<std::uint16_t>((crc << 1U) & 0x7FFFU);
+      const bool next = ((static_cast<unsigned>(crc) >> 14U) & 1U) != bits[i];
+      crc = static_cast<std::uint16_t>((static_cast<unsigned>(crc) << 1U) & 0x7FFFU);
       if (next) crc = static_cast<std::uint16_t>(crc ^ 0x4599U);
     }
     put(crc, 15);
@@ -35,7 +35,7 @@ std::uint16_t can_crc15(const CanFrame& f) noexcept {
   std::uint8_t bits[128];
   const std::uint32_t n = raw_bits(f, bits, true);
   std::uint16_t crc = 0;
-  for (std::uint32_t i = n - 15; i < n; ++i) crc = static_cast<std::uint16_t>((crc << 1U) | bits[i]);
+  for (std::uint32_t i = n - 15; i < n; ++i) crc = static_cast<std::uint16_t>((static_cast<unsigned>(crc) << 1U) | bits[i]);
   return crc;
 }
 

@@ -13,7 +13,8 @@ namespace svfc::hal {
   for (std::size_t i = 0; i < len; ++i) {
     crc = static_cast<std::uint8_t>(crc ^ data[i]);
     for (int b = 0; b < 8; ++b) {
-      crc = (crc & 0x80U) != 0 ? static_cast<std::uint8_t>((crc << 1U) ^ 0x1DU) : static_cast<std::uint8_t>(crc << 1U);
+      const unsigned shifted = static_cast<unsigned>(crc) << 1U;
+      crc = static_cast<std::uint8_t>((crc & 0x80U) != 0 ? (shifted ^ 0x1DU) : shifted);
     }
   }
   return crc;
