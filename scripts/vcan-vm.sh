@@ -126,7 +126,6 @@ INIT
 bb=/bin/busybox
 for arg in $($bb cat /proc/cmdline); do case "$arg" in svfc.work=*) work=${arg#svfc.work=} ;; esac; done
 $bb mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144,ro hostroot /mnt/root || { echo "vcan-vm guest: cannot mount the host root"; $bb poweroff -f; }
-$bb mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144,cache=none work "/mnt/root$work" || { echo "vcan-vm guest: cannot mount $work"; $bb poweroff -f; }
 $bb mount -t proc proc /mnt/root/proc
 $bb mount -t sysfs sys /mnt/root/sys
 $bb mount -t devtmpfs dev /mnt/root/dev
@@ -134,6 +133,9 @@ $bb mount -t tmpfs tmp /mnt/root/tmp
 $bb mount -t tmpfs run /mnt/root/run
 $bb mount -t tmpfs vartmp /mnt/root/var/tmp 2>/dev/null
 $bb mount -t tmpfs roothome /mnt/root/root 2>/dev/null
+# The project tree last: it may live under one of the tmpfs mounts above (a clone in /tmp, say).
+$bb mkdir -p "/mnt/root$work" 2>/dev/null
+$bb mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144,cache=none work "/mnt/root$work" || { echo "vcan-vm guest: cannot mount $work"; $bb poweroff -f; }
 $bb chroot /mnt/root /bin/sh "$work/.vcan-vm/guest.sh"
 $bb sync
 $bb poweroff -f

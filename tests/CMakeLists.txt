@@ -11,8 +11,8 @@ function(svfc_test name)
 endfunction()
 
 svfc_test(sim_host_tests LABEL unit
-  SOURCES sim_host/plant_test.cpp sim_host/config_test.cpp
-  LIBS svsim_runners svsim_config svsim_plant)
+  SOURCES sim_host/plant_test.cpp sim_host/config_test.cpp sim_host/nodes_test.cpp
+  LIBS svsim_runners svsim_config svsim_plant svsim_nodes svsim_output)
 
 svfc_test(firmware_core_tests LABEL unit
   SOURCES firmware/core_test.cpp

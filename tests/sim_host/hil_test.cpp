@@ -93,6 +93,24 @@ TEST(Hil, MalformedFramesAreRejectedAndCountedAndChangeNothing) {
   EXPECT_TRUE(slurp(clean + "/trace.csv") == slurp(dirty + "/trace.csv"));
 }
 
+TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {
+  REQUIRE_VCAN();
+  // A large trigger threshold makes the firmware silent after t = 0: the keepalive must carry the held
+  // command (no timeout); with the keepalive slower than the nodes' timeout they go to neutral.
+  const std::string a = dir("keepalive"), b = dir("timeout");
+  ASSERT_EQ(cli({"svsim", "hil", "--duration", "1", "--set", "trigger.g_et=1e6", "--set", "controller.chi1=0.0111", "--firmware",
+                 kFirmware, "--keepalive-ms", "50", "--actuator-timeout-ms", "150", "--out-dir", a, "--quiet"}),
+            0);
+  const std::string sa = slurp(a + "/summary.json");
+  EXPECT_EQ(json_number(sa, "events"), 1.0);
+  EXPECT_GE(json_number(sa, "keepalive_frames"), 5.0 * 19);
+  EXPECT_EQ(json_number(sa, "timeouts_to_neutral"), 0.0);
+  ASSERT_EQ(cli({"svsim", "hil", "--duration", "1", "--set", "trigger.g_et=1e6", "--set", "controller.chi1=0.0111", "--firmware",
+                 kFirmware, "--keepalive-ms", "400", "--actuator-timeout-ms", "150", "--out-dir", b, "--quiet"}),
+            0);
+  EXPECT_GT(json_number(slurp(b + "/summary.json"), "timeouts_to_neutral"), 0.0);
+}
+
 TEST(Hil, RealtimeRunsAndReportsJitter) {
   REQUIRE_VCAN();
   const std::string d = dir("realtime");

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "svfc/model/kinematics.hpp"
+#include "svfc/model/rigid_body.hpp"
 
 namespace svsim {
 
@@ -42,28 +42,8 @@ Vec3 Plant::disturbance_acceleration(double t) const {
 }
 
 State Plant::derivative(double t, const State& x, const Vec5& u) const {
-  const double phi = x(kPhi), theta = x(kTheta), psi = x(kPsi);
-  const double speed = x(kU);
-  const bool attitude_only = cfg_.dynamics == Dynamics::attitude_only;
-  const double v = attitude_only ? 0.0 : x(kV);
-  const double w = attitude_only ? 0.0 : x(kW);
-  const Vec3 omega = x.segment<3>(kP);
-  const double p = omega.x(), q = omega.y(), r = omega.z();
-  const double m = cfg_.vehicle.mass_kg, g = cfg_.vehicle.gravity_m_s2;
-
-  const svfc::model::BodyLoads<double> loads = model_.loads(u, v, w, q, r);
-  const Vec3& j = model_.inertia_kg_m2();
-
-  State dx = State::Zero();
-  dx.segment<3>(kX) = svfc::model::body_to_earth(phi, theta, psi) * Vec3(speed, v, w);
-  dx.segment<3>(kPhi) = svfc::model::euler_rate_matrix(phi, theta) * omega;
-  if (!attitude_only) {
-    dx(kV) = loads.force_n.y() / m + g * std::sin(phi) * std::cos(theta) + p * w - r * speed;
-    dx(kW) = loads.force_n.z() / m + g * std::cos(phi) * std::cos(theta) + q * speed - p * v;
-  }
-  dx.segment<3>(kP) = loads.moment_n_m.cwiseQuotient(j) + model_.gyroscopic_acceleration(omega) +
-                      disturbance_acceleration(t);
-  return dx;
+  return svfc::model::rigid_body_derivative(model_, cfg_.vehicle.mass_kg, cfg_.vehicle.gravity_m_s2,
+                                            cfg_.dynamics == Dynamics::attitude_only, x, u, disturbance_acceleration(t));
 }
 
 std::string Plant::envelope_violation(const State& x) const {

@@ -461,7 +461,9 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
         << ", \"rejected\": {\"bad_length\": " << nc.rejects.bad_length << ", \"bad_crc\": " << nc.rejects.bad_crc
         << ", \"bad_counter\": " << nc.rejects.bad_counter << ", \"out_of_range\": " << nc.rejects.out_of_range
         << "}, \"other_rejected\": " << sim_rejected_other << "},\n    \"firmware_rx_rejected_last_status\": " << firmware_rejected_status
-        << ", \"sensor_tx_failures\": " << sensor_tx_failures << ",\n    \"latency_sensor_to_actuator_us\": {\"median\": "
+        << ", \"sensor_tx_failures\": " << sensor_tx_failures << ",\n    \"simulator_bus\": {\"tx_dropped\": " << bus.counters().tx_dropped
+        << ", \"rx_error_frames\": " << bus.counters().rx_error_frames << ", \"bus_off_events\": " << bus.counters().bus_off_events
+        << "},\n    \"latency_sensor_to_actuator_us\": {\"median\": "
         << percentile(latency_us, 0.5) << ", \"p99\": " << percentile(latency_us, 0.99) << ", \"samples\": " << latency_us.size() << "}";
   if (!step_wall_us.empty()) {
     double total = 0;

@@ -21,7 +21,6 @@ struct BusCounters {
 
 class CanBus {
  public:
-  virtual ~CanBus() = default;
 
   /// Queue one frame. ok; tx_queue_full (dropped, counted: never blocks); bus_off; interface_down;
   /// bad_frame (id > 0x7FF or len > 8); not_supported (CAN FD). O(1).
@@ -39,6 +38,14 @@ class CanBus {
   }
 
   [[nodiscard]] virtual BusCounters counters() const noexcept = 0;
+
+ protected:
+  // Backends are never deleted through this interface: no virtual (deleting) destructor, so a bare-metal
+  // image needs no operator delete.
+  CanBus() = default;
+  ~CanBus() = default;
+  CanBus(const CanBus&) = default;
+  CanBus& operator=(const CanBus&) = default;
 };
 
 }  // namespace svfc::hal

@@ -9,7 +9,7 @@ namespace svfc::hal {
 class SocketCanBus final : public CanBus {
  public:
   SocketCanBus() = default;
-  ~SocketCanBus() override;
+  ~SocketCanBus();
   SocketCanBus(const SocketCanBus&) = delete;
   SocketCanBus& operator=(const SocketCanBus&) = delete;
 

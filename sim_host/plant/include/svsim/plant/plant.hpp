@@ -7,6 +7,7 @@
 #include <string>
 
 #include "svfc/model/hydrodynamics.hpp"
+#include "svfc/model/rigid_body.hpp"
 #include "svfc/model/vehicle_params.hpp"
 
 namespace svsim {
@@ -15,8 +16,9 @@ using Vec3 = Eigen::Vector3d;
 using Vec5 = Eigen::Matrix<double, 5, 1>;
 using State = Eigen::Matrix<double, 12, 1>;
 
-/// Index of each state in State: earth position (m), Euler angles (rad), body velocity (m/s), body rates (rad/s).
-enum StateIndex : Eigen::Index { kX = 0, kY, kZ, kPhi, kTheta, kPsi, kU, kV, kW, kP, kQ, kR };
+using svfc::model::StateIndex;
+using svfc::model::kX, svfc::model::kY, svfc::model::kZ, svfc::model::kPhi, svfc::model::kTheta, svfc::model::kPsi,
+    svfc::model::kU, svfc::model::kV, svfc::model::kW, svfc::model::kP, svfc::model::kQ, svfc::model::kR;
 
 enum class Dynamics { full, attitude_only };
 /// none; reading A: [2 sin t, 3 cos 1.5t, 5 sin 0.5t]; reading B: [2 sin t, 1.5 cos 3t, 2.5 sin t].
