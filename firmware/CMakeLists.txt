@@ -17,6 +17,15 @@ add_library(svfc::model ALIAS svfc_model)
 add_library(svfc_embedded_flags INTERFACE)
 target_compile_options(svfc_embedded_flags INTERFACE -fno-exceptions -fno-rtti)
 target_compile_definitions(svfc_embedded_flags INTERFACE EIGEN_NO_IO EIGEN_MAX_ALIGN_BYTES=16)
+if(SVFC_BARE_METAL)
+  # The MCU flags belong to the firmware targets (not to the toolchain file); -O2 (Eigen's -Os code was
+  # larger and three times slower), sections for --gc-sections, and no heap: EIGEN_NO_MALLOC turns any
+  # Eigen allocation into an assertion (NDEBUG is off for that reason), not a silent malloc.
+  target_compile_options(svfc_embedded_flags INTERFACE -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
+    -O2 -ffunction-sections -fdata-sections -fno-threadsafe-statics -fno-use-cxa-atexit)
+  target_link_options(svfc_embedded_flags INTERFACE -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb)
+  target_compile_definitions(svfc_embedded_flags INTERFACE EIGEN_NO_MALLOC EIGEN_DONT_VECTORIZE)
+endif()
 
 # The controller core: observer, sliding mode, trigger, allocation, Controller.
 add_library(svfc_core STATIC

@@ -1,7 +1,7 @@
 # sim_host/: the host simulator. plant/ (model, RK4, actuators), config/ (keys, files), output/ (CSV,
 # JSON, traffic), runners/ (open loop, closed loop), app/ (the svsim command line).
-find_package(CLI11 REQUIRED)
-find_package(tomlplusplus REQUIRED)
+# toml++ in its header-only mode: no library to link, so cross builds need only the headers.
+svfc_header_only(svfc_tomlplusplus_headers toml++/toml.h)
 
 add_library(svsim_plant STATIC plant/src/plant.cpp plant/src/actuators.cpp)
 target_include_directories(svsim_plant PUBLIC plant/include)
@@ -10,7 +10,8 @@ svfc_warnings(svsim_plant)
 
 add_library(svsim_config STATIC config/src/sim_config.cpp)
 target_include_directories(svsim_config PUBLIC config/include)
-target_link_libraries(svsim_config PUBLIC svsim_plant svfc::core PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(svsim_config PUBLIC svsim_plant svfc::core PRIVATE svfc_tomlplusplus_headers)
+target_compile_definitions(svsim_config PRIVATE TOML_HEADER_ONLY=1)
 svfc_warnings(svsim_config)
 
 add_library(svsim_output STATIC output/src/csv.cpp output/src/step_record.cpp output/src/traffic.cpp)

@@ -1,5 +1,11 @@
 # tests/: GoogleTest suites mirroring the source tree. Labels: unit, closed_loop, hil (needs vcan).
-find_package(GTest REQUIRED)
+find_package(GTest QUIET)
+if(NOT TARGET GTest::gtest_main)
+  # Cross builds: GoogleTest from the sources Debian's googletest package ships, built for the target.
+  set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+  set(BUILD_GMOCK OFF CACHE BOOL "" FORCE)
+  add_subdirectory(/usr/src/googletest ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL)
+endif()
 include(GoogleTest)
 
 function(svfc_test name)
@@ -7,7 +13,7 @@ function(svfc_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   svfc_warnings(${name})
-  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 120 DISCOVERY_MODE PRE_TEST)
 endfunction()
 
 svfc_test(sim_host_tests LABEL unit
@@ -45,3 +51,7 @@ add_dependencies(hil_tests svfc)
 svfc_test(firmware_app_tests LABEL unit
   SOURCES firmware/control_node_test.cpp
   LIBS svfc::app svfc_hal_inprocess)
+
+svfc_test(board_selftest_tests LABEL unit
+  SOURCES firmware/selftest_test.cpp
+  LIBS svfc::board_common)

@@ -6,7 +6,6 @@ target_link_libraries(svfc_app INTERFACE svfc::core svfc::can_protocol svfc::hal
 add_library(svfc::app ALIAS svfc_app)
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND SVFC_BUILD_SIM)
-  find_package(CLI11 REQUIRED)
   add_executable(svfc linux/svfc_main.cpp)
   # The key registry is shared with the simulator so one TOML file configures both processes.
   target_link_libraries(svfc PRIVATE svfc::app svfc_hal_socketcan svsim_config CLI11::CLI11)

@@ -148,7 +148,7 @@ TEST(Allocation, MinimumNormSolutionDecouplesChannels) {
   // B's rows are orthogonal: a pure roll demand at zero attitude moves only the fins, equally (I_i equal).
   const Allocator<double> alloc(model::VehicleParams{});
   const Vec5<double> u = alloc.allocate(V3(10.0, 0.0, 0.0), 0.0, 0.0);
-  EXPECT_EQ(u(0), 0.0);
+  EXPECT_NEAR(u(0), 0.0, 1e-12 * u.norm()) << "(not exact: fused multiply-adds on aarch64 leave 1e-21)";
   for (int i = 2; i <= 4; ++i) EXPECT_NEAR(u(i), u(1), 1e-12);
 }
 

@@ -1,0 +1,58 @@
+# Cortex-M7 images for qemu's mps2-an500: the product image (budget: 64 KiB flash, 16 KiB RAM), the
+# self-test (run by ctest under qemu-system-arm with semihosting) and the step-count images.
+set(SVFC_MCU_FLAGS -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb)
+# Allocation and exceptions fail the link: any reference to these resolves to an undefined __wrap_ symbol.
+set(SVFC_FORBIDDEN malloc free calloc realloc _malloc_r _free_r _Znwj _Znaj _ZdlPv _ZdaPv _ZdlPvj _ZdaPvj
+    __cxa_allocate_exception __cxa_throw __cxa_begin_catch _Unwind_Resume __gxx_personality_v0)
+set(SVFC_WRAPS "")
+foreach(sym IN LISTS SVFC_FORBIDDEN)
+  list(APPEND SVFC_WRAPS "-Wl,--wrap=${sym}")
+endforeach()
+
+add_library(svfc_board_mps2 OBJECT startup.cpp semihosting.cpp)
+target_link_libraries(svfc_board_mps2 PRIVATE svfc_embedded_flags)
+svfc_warnings(svfc_board_mps2)
+
+function(svfc_m7_image name ldscript)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:svfc_board_mps2>)
+  set_target_properties(${name} PROPERTIES SUFFIX ".elf")
+  target_link_libraries(${name} PRIVATE svfc::core svfc::app svfc::board_common svfc_embedded_flags)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_options(${name} PRIVATE --specs=nano.specs --specs=nosys.specs -nostartfiles
+    -Wl,--gc-sections -Wl,-L${CMAKE_CURRENT_SOURCE_DIR} -Wl,-T${CMAKE_CURRENT_SOURCE_DIR}/${ldscript}
+    -Wl,-Map=$<TARGET_FILE:${name}>.map -Wl,--print-memory-usage ${SVFC_WRAPS})
+  set_target_properties(${name} PROPERTIES LINK_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${ldscript};${CMAKE_CURRENT_SOURCE_DIR}/sections.ld")
+  svfc_warnings(${name})
+  add_custom_command(TARGET ${name} POST_BUILD COMMAND ${CMAKE_SIZE} -A -d $<TARGET_FILE:${name}> > $<TARGET_FILE:${name}>.size
+                     COMMAND ${CMAKE_SIZE} $<TARGET_FILE:${name}>)
+endfunction()
+
+svfc_m7_image(svfc_m7_product product.ld product_main.cpp)
+target_link_libraries(svfc_m7_product PRIVATE svfc::can_protocol)
+svfc_m7_image(svfc_m7_selftest selftest.ld selftest_main.cpp)
+svfc_m7_image(svfc_m7_steps_1000 selftest.ld step_count_main.cpp)
+target_compile_definitions(svfc_m7_steps_1000 PRIVATE SVFC_STEPS=1000)
+svfc_m7_image(svfc_m7_steps_3000 selftest.ld step_count_main.cpp)
+target_compile_definitions(svfc_m7_steps_3000 PRIVATE SVFC_STEPS=3000)
+
+find_program(SVFC_QEMU_ARM qemu-system-arm REQUIRED)
+set(SVFC_QEMU_M7 ${SVFC_QEMU_ARM} -M mps2-an500 -nographic -monitor none -serial none
+    -semihosting-config enable=on,target=native)
+add_test(NAME m7_selftest COMMAND ${SVFC_QEMU_M7} -kernel $<TARGET_FILE:svfc_m7_selftest>)
+set_tests_properties(m7_selftest PROPERTIES LABELS "unit;m7" TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
+
+# Guest instructions per control step: the step-count images under a TCG plugin built for the host.
+find_program(SVFC_HOST_CC NAMES cc gcc REQUIRED NO_CMAKE_FIND_ROOT_PATH)
+set(SVFC_INSN_PLUGIN ${CMAKE_CURRENT_BINARY_DIR}/qemu_insn_count.so)
+add_custom_command(OUTPUT ${SVFC_INSN_PLUGIN}
+  COMMAND ${SVFC_HOST_CC} -shared -fPIC -O2 -Wall -Wextra -Werror -o ${SVFC_INSN_PLUGIN}
+          ${PROJECT_SOURCE_DIR}/tools/qemu_insn_plugin/insn_count.c
+  DEPENDS ${PROJECT_SOURCE_DIR}/tools/qemu_insn_plugin/insn_count.c
+  COMMENT "host TCG plugin qemu_insn_count.so")
+add_custom_target(svfc_qemu_insn_plugin ALL DEPENDS ${SVFC_INSN_PLUGIN})
+add_test(NAME m7_instructions_per_step
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/count_instructions.sh "${SVFC_QEMU_M7}" ${SVFC_INSN_PLUGIN}
+          $<TARGET_FILE:svfc_m7_steps_1000> $<TARGET_FILE:svfc_m7_steps_3000> 2000 5000)
+set_tests_properties(m7_instructions_per_step PROPERTIES LABELS "unit;m7" TIMEOUT 300)
+add_test(NAME m7_sizes COMMAND ${CMAKE_SIZE} -A -d $<TARGET_FILE:svfc_m7_product>)
+set_tests_properties(m7_sizes PROPERTIES LABELS "m7")

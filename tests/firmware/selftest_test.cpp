@@ -1,0 +1,38 @@
+// The board self-test on the host: it converges, and the committed reference that the Cortex-M7 image
+// compares itself with (selftest_expected.hpp) is what this host build computes.
+#include <gtest/gtest.h>
+
+#include "svfc/board/selftest.hpp"
+#include "svfc/board/selftest_expected.hpp"
+
+namespace svfc::board {
+namespace {
+
+TEST(BoardSelftest, ConvergesOnTheHostInFloat) {
+  const SelftestResult r = run_selftest<float>();
+  ASSERT_TRUE(r.finite);
+  EXPECT_EQ(r.held_steps, 0u);
+  EXPECT_LT(r.rms_error_after_1s_rad[0], 1e-3f);
+  EXPECT_LT(r.rms_error_after_1s_rad[1], 1e-3f);
+  EXPECT_LT(r.rms_error_after_1s_rad[2], 5e-3f);
+  EXPECT_GT(r.events, 100u);
+  EXPECT_LT(r.events, kSelftestSteps);
+}
+
+TEST(BoardSelftest, CommittedReferenceMatchesThisHostBuild) {
+  // Tight tolerances: the same binary arithmetic on every x86-64 host. When the core changes on purpose,
+  // regenerate: build/host-release/tools/svfc_selftest_reference > firmware/board/common/include/svfc/board/selftest_expected.hpp
+  const SelftestResult r = run_selftest<float>();
+  EXPECT_EQ(compare(r, kSelftestExpected, 1e-5f, 0.01f, 1e-6f), 0)
+      << "selftest_expected.hpp is stale: events " << r.events << " vs " << kSelftestExpected.events;
+}
+
+TEST(BoardSelftest, DoubleAgreesWithFloatWithinTheBoardTolerance) {
+  // The tolerance the M7 image uses must be wide enough for arithmetic differences: float vs double is a
+  // larger difference than M7 float vs x86 float.
+  SelftestResult d = run_selftest<double>();
+  EXPECT_EQ(compare(d, kSelftestExpected, kAttitudeToleranceRad, 0.25f, 5e-4f), 0) << "events " << d.events;
+}
+
+}  // namespace
+}  // namespace svfc::board
