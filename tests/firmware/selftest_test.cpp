@@ -23,8 +23,14 @@ TEST(BoardSelftest, CommittedReferenceMatchesThisHostBuild) {
   // Tight tolerances: the same binary arithmetic on every x86-64 host. When the core changes on purpose,
   // regenerate: build/host-release/tools/svfc_selftest_reference > firmware/board/common/include/svfc/board/selftest_expected.hpp
   const SelftestResult r = run_selftest<float>();
+#if defined(__x86_64__)
   EXPECT_EQ(compare(r, kSelftestExpected, 1e-5f, 0.01f, 1e-6f), 0)
       << "selftest_expected.hpp is stale: events " << r.events << " vs " << kSelftestExpected.events;
+#else
+  // Another architecture (aarch64 fuses multiply-adds): the reference is x86-64's, so this build is held
+  // to the same tolerance as the Cortex-M7 image.
+  EXPECT_EQ(compare(r, kSelftestExpected), 0) << "events " << r.events << " vs " << kSelftestExpected.events;
+#endif
 }
 
 TEST(BoardSelftest, DoubleAgreesWithFloatWithinTheBoardTolerance) {

@@ -5,6 +5,7 @@
 #include "svfc/core/controller.hpp"
 #include "svfc/model/kinematics.hpp"
 #include "svsim/nodes/nodes.hpp"
+#include "plant_loop.hpp"
 
 namespace svsim {
 
@@ -26,53 +27,37 @@ svfc::core::Measurement<T> measure(const State& x) {
 
 template <typename T>
 RunSummary run(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions& opt, const StepSink& sink) {
-  const Plant plant(cfg.plant);
-  ActuatorBank actuators(cfg.actuators);
+  PlantLoop loop(cfg, sc, opt.duration_s);
   svfc::core::Controller<T> controller(cfg.controller);
   if (controller.config_status() != svfc::Status::ok) {
     throw ConfigError(std::string("the controller rejected its configuration: ") +
                       svfc::to_string(controller.config_status()));
   }
   const svfc::core::SinusoidReference<T> reference(sc.reference);
-  const double dt = cfg.controller.dt_s;
-  const double h = cfg.plant.substep_s;
-  const auto substeps = static_cast<long>(std::llround(dt / h));
-  const auto steps = static_cast<long>(std::llround(opt.duration_s / dt));
-  State x = initial_state(cfg.plant, sc.initial_euler_rad);
-  SummaryBuilder summary(sc.name, dt);
+  SummaryBuilder summary(sc.name, loop.dt());
   Vec5 u_cmd = Vec5::Zero();
   SensorNode sensor;
-  for (long k = 0; k < steps; ++k) {
-    const double t = static_cast<double>(k) * dt;
+  for (long k = 0; k < loop.steps(); ++k) {
+    const double t = static_cast<double>(k) * loop.dt();
     const svfc::core::Reference<T> ref = reference.at(t);
-    svfc::core::Measurement<T> m = measure<T>(x);
+    svfc::core::Measurement<T> m = measure<T>(loop.state());
     if (opt.codec) {
-      (void)sensor.frames(x);
+      (void)sensor.frames(loop.state());
       m = measurement_of<T>(sensor.last_decoded());
     }
     const svfc::core::StepResult<T> r = controller.step(m, ref);
     if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
     if (r.send) u_cmd = opt.codec ? quantized_command(r.u_rad.template cast<double>()) : r.u_rad.template cast<double>();
-    actuators.command(u_cmd);
 
-    StepRecord rec;
-    rec.t_s = t;
-    rec.euler_rad = x.segment<3>(kPhi);
-    rec.reference_rad = ref.x1d_rad.template cast<double>();
-    rec.omega_body_rad_s = x.segment<3>(kP);
+    StepRecord rec = loop.record(t, ref.x1d_rad.template cast<double>());
     rec.tau = r.tau.template cast<double>();
     rec.eta = r.eta.template cast<double>();
     rec.u_cmd_rad = u_cmd;
     rec.z2 = r.z2.template cast<double>();
-    rec.hmf = true_hmf(plant, t, x);
     rec.event = r.event;
     summary.add(rec);
     if (sink) sink(rec);
-
-    for (long j = 0; j < substeps; ++j) {
-      actuators.advance(h);
-      plant.rk4_step(t + static_cast<double>(j) * h, x, actuators.position_rad(), h);
-    }
+    loop.advance(t, u_cmd);
   }
   return summary.finish();
 }

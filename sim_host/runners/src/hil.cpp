@@ -21,6 +21,7 @@
 #include "svfc/hal/socketcan_bus.hpp"
 #include "svfc/model/kinematics.hpp"
 #include "svsim/output/traffic.hpp"
+#include "plant_loop.hpp"
 
 namespace svsim {
 namespace {
@@ -242,8 +243,7 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
   open_bus(bus, opt.ifname);
   if (opt.inject_every_steps > 0) open_bus(injector, opt.ifname);
 
-  const Plant plant(cfg.plant);
-  ActuatorBank actuators(cfg.actuators);
+  PlantLoop loop(cfg, sc, opt.duration_s);
   ActuatorNodes nodes(opt.actuator_nodes, cfg.actuators.neutral_rad);
   SensorNode sensor;
   TrafficMeter meter;
@@ -254,11 +254,8 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
     if (!log->ok()) throw std::runtime_error("cannot write " + opt.candump_path);
   }
   const svfc::core::SinusoidReference<double> reference(sc.reference);
-  const double dt = cfg.controller.dt_s;
-  const double h = cfg.plant.substep_s;
-  const auto substeps = static_cast<long>(std::llround(dt / h));
-  const auto steps = static_cast<long>(std::llround(opt.duration_s / dt));
-  State x = initial_state(cfg.plant, sc.initial_euler_rad);
+  const double dt = loop.dt();
+  const long steps = loop.steps();
   SummaryBuilder summary(sc.name, dt);
 
   const std::string report_path = "/tmp/svfc-report-" + std::to_string(::getpid()) + ".json";
@@ -270,7 +267,7 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
   last_act.id = can::kActuatorBaseId;
   last_act.len = can::kActuatorLen;
   std::vector<double> step_wall_us, latency_us;
-  long sim_rejected_other = 0, events = 0, sensor_tx_failures = 0;
+  long sim_rejected_other = 0, sensor_tx_failures = 0;
   svfc::hal::can::FirmwareStatus fw_status{};
 
   const auto classify = [&](const CanFrame& f, double t) -> bool {  // true: a valid firmware frame
@@ -299,7 +296,7 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
   };
 
   const auto send_sensors = [&](double t) {
-    const std::array<CanFrame, 3> frames = sensor.frames(x);
+    const std::array<CanFrame, 3> frames = sensor.frames(loop.state());
     for (const CanFrame& f : frames) {
       if (bus.send(f) != svfc::Status::ok) ++sensor_tx_failures;
       meter.record(f, FrameKind::sensor);
@@ -326,12 +323,8 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
     }
   };
 
-  const auto record = [&](long k, double t, bool event, const svfc::app::LockstepAck* ack) {
-    StepRecord rec;
-    rec.t_s = t;
-    rec.euler_rad = x.segment<3>(kPhi);
-    rec.reference_rad = reference.at(t).x1d_rad;
-    rec.omega_body_rad_s = x.segment<3>(kP);
+  const auto record = [&](double t, bool event, const svfc::app::LockstepAck* ack) {
+    StepRecord rec = loop.record(t, reference.at(t).x1d_rad);
     if (ack != nullptr) {
       rec.tau = Vec3(ack->tau[0], ack->tau[1], ack->tau[2]);
       rec.eta = Vec3(ack->eta[0], ack->eta[1], ack->eta[2]);
@@ -339,21 +332,10 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
       if (ack->status != 0) summary.count_status(svfc::to_string(static_cast<svfc::Status>(ack->status)));
     }
     rec.u_cmd_rad = nodes.command_rad();
-    rec.hmf = true_hmf(plant, t, x);
     rec.event = event;
-    if (event) ++events;
     summary.add(rec);
     if (sink) sink(rec);
     baseline(nodes.command_rad());
-    (void)k;
-  };
-
-  const auto integrate = [&](double t) {
-    actuators.command(nodes.command_rad());
-    for (long j = 0; j < substeps; ++j) {
-      actuators.advance(h);
-      plant.rk4_step(t + static_cast<double>(j) * h, x, actuators.position_rad(), h);
-    }
   };
 
   std::string realtime_report;
@@ -400,8 +382,8 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
         }
       }
       nodes.tick(t);
-      record(k, t, a.event != 0, &a);
-      integrate(t);
+      record(t, a.event != 0, &a);
+      loop.advance(t, nodes.command_rad());
       step_wall_us.push_back(static_cast<double>(mono_ns() - t0) * 1e-3);
     }
     const std::string how = fw.finish();
@@ -435,11 +417,11 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
         }
       }
       nodes.tick(t);
-      record(k, t, event, nullptr);
+      record(t, event, nullptr);
       send_sensors(t);
       last_sensor_ns = mono_ns();
       inject(k, t);
-      integrate(t);
+      loop.advance(t, nodes.command_rad());
       if (std::chrono::steady_clock::now() > next + period) ++misses;
     }
     (void)fw.finish();
