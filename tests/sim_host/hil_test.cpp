@@ -120,6 +120,7 @@ TEST(Hil, RealtimeRunsAndReportsJitter) {
   EXPECT_FALSE(std::isnan(json_number(s, "p99")));
   EXPECT_NE(s.find("\"wakeup_lateness_us\""), std::string::npos) << s;
   EXPECT_NE(s.find("\"deadline_misses\""), std::string::npos);
+  EXPECT_NE(s.find("\"observer_rms_error_after_1s\": null"), std::string::npos) << "z2 is not observable in realtime";
 }
 
 TEST(Hil, DeadPeerAndMissingInterfaceAreClearErrors) {

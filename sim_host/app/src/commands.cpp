@@ -50,7 +50,12 @@ SimConfig build_config(const ModelOptions& m, const Settings& scenario, const Se
   for (const auto& [key, value] : named) {
     if (!value->empty()) apply_setting(cfg, key, *value);
   }
-  if (m.plant_dt != 0.0) apply_setting(cfg, "plant.dt_s", std::to_string(m.plant_dt));
+  if (m.plant_dt != 0.0) {
+    std::ostringstream os;
+    os.precision(17);
+    os << m.plant_dt;
+    apply_setting(cfg, "plant.dt_s", os.str());
+  }
   for (const auto& [key, value] : flags) apply_setting(cfg, key, value);
   for (const std::string& s : m.sets) apply_assignment(cfg, s);
   finalize(cfg);

@@ -434,6 +434,7 @@ RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& o
   }
 
   RunSummary s = summary.finish();
+  s.observer_known = opt.timing == Timing::lockstep;  // z2 comes with the lockstep acknowledgement only
   const ActuatorNodeCounters& nc = nodes.counters();
   std::ostringstream extra;
   extra.precision(10);

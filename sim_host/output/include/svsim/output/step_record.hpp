@@ -45,6 +45,7 @@ struct RunSummary {
   Vec3 rms_error_after_1s = Vec3::Zero();
   Vec3 max_error_after_1s = Vec3::Zero();
   Vec3 observer_rms_error_after_1s = Vec3::Zero();
+  bool observer_known = true;  ///< false when z2 was not observable (realtime host-in-the-loop): JSON null.
   Vec5 max_abs_actuator_rad = Vec5::Zero();
   std::map<std::string, long> held_steps;  ///< Non-ok controller statuses, by name.
   std::string extra_json;                  ///< Further members (without braces), e.g. "\"can\": {...}".
