@@ -3,21 +3,13 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "svfc/core/controller.hpp"
+#include "svfc/board/step_workload.hpp"
 
 namespace {
 template <typename T> T run(long n) {
-  svfc::core::Controller<T> ctl(svfc::core::ControllerConfig{});
-  const svfc::core::SinusoidReference<T> ref(svfc::core::kPaperReference);
-  svfc::core::Measurement<T> m;
-  m.euler_rad = svfc::core::Vec3<T>(T(0.1), T(0.02), T(-0.01));
-  m.omega_body_rad_s = svfc::core::Vec3<T>(T(0.3), T(-0.1), T(0.05));
-  m.w_body_m_s = T(0.5);
+  svfc::board::StepWorkload<T> w;
   T acc = T(0);
-  for (long k = 0; k < n; ++k) {
-    m.euler_rad.x() = T(0.1) + T(1e-6) * T(k % 1000);
-    acc += ctl.step(m, ref.at(static_cast<double>(k) * 1e-3)).u_rad(0);
-  }
+  for (long k = 0; k < n; ++k) acc += w.step(k);
   return acc;
 }
 }  // namespace
