@@ -55,3 +55,11 @@ svfc_test(firmware_app_tests LABEL unit
 svfc_test(board_selftest_tests LABEL unit
   SOURCES firmware/selftest_test.cpp
   LIBS svfc::board_common)
+
+svfc_test(svfc_cli_tests LABEL unit
+  SOURCES firmware/svfc_cli_test.cpp
+  LIBS svfc::common)
+# A cross build starts svfc through the same emulator ctest uses for the tests themselves.
+list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " SVFC_EMULATOR)
+target_compile_definitions(svfc_cli_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>" SVFC_EMULATOR="${SVFC_EMULATOR}")
+add_dependencies(svfc_cli_tests svfc)
