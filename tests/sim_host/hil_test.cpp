@@ -74,6 +74,14 @@ TEST(Hil, LockstepMatchesTheInProcessRunExactly) {
   EXPECT_TRUE(std::regex_search(log, std::regex(R"(\(\d{10}\.\d{6}\) vcan0 110#[0-9A-F]{16}\n)")));
 }
 
+TEST(Hil, LockstepInFloatMatchesTheInProcessFloatRun) {
+  REQUIRE_VCAN();
+  const std::string h = dir("lockstep_f"), c = dir("codec_f");
+  ASSERT_EQ(cli({"svsim", "hil", "--scalar", "float", "--duration", "1", "--firmware", kFirmware, "--out-dir", h, "--quiet"}), 0);
+  ASSERT_EQ(cli({"svsim", "run", "--codec", "--scalar", "float", "--duration", "1", "--out-dir", c, "--quiet"}), 0);
+  EXPECT_TRUE(slurp(h + "/trace.csv") == slurp(c + "/trace.csv")) << "the board arithmetic over the bus differs";
+}
+
 TEST(Hil, MalformedFramesAreRejectedAndCountedAndChangeNothing) {
   REQUIRE_VCAN();
   const std::string clean = dir("clean"), dirty = dir("dirty");

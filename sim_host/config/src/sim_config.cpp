@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <functional>
@@ -14,11 +15,11 @@ namespace {
 
 using svfc::core::ControllerConfig;
 
+/// Shortest text that reads back to the same double: values passed on (to svfc, say) stay bit-exact.
 std::string fmt(double x) {
-  std::ostringstream os;
-  os.precision(10);
-  os << x;
-  return os.str();
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
 }
 
 [[noreturn]] void fail(std::string_view key, const std::string& why) {

@@ -1,6 +1,7 @@
 #include "svsim/output/step_record.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <iomanip>
 #include <ostream>
@@ -8,16 +9,27 @@
 
 namespace svsim {
 
+namespace {
+/// Shortest round-trip text of a double: traces compare bit for bit.
+void put_double(std::ostream& out, double x) {
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, x);
+  out.write(buf, r.ptr - buf);
+}
+}  // namespace
+
 TraceWriter::TraceWriter(std::ostream& out) : out_(out) {
-  out_.precision(10);
   out_ << "t,phi,theta,psi,phi_d,theta_d,psi_d,p,q,r,tau_1,tau_2,tau_3,eta_1,eta_2,eta_3,"
           "delta_c,delta_f1,delta_f2,delta_f3,delta_f4,z2_1,z2_2,z2_3,hmf_1,hmf_2,hmf_3,event\n";
 }
 
 void TraceWriter::write(const StepRecord& r) {
-  out_ << r.t_s;
+  put_double(out_, r.t_s);
   const auto put = [this](const auto& v) {
-    for (Eigen::Index i = 0; i < v.size(); ++i) out_ << ',' << v(i);
+    for (Eigen::Index i = 0; i < v.size(); ++i) {
+      out_ << ',';
+      put_double(out_, v(i));
+    }
   };
   put(r.euler_rad);
   put(r.reference_rad);

@@ -34,6 +34,9 @@ RunSummary run(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions
                       svfc::to_string(controller.config_status()));
   }
   const svfc::core::SinusoidReference<T> reference(sc.reference);
+  // The record holds the reference itself (double), whatever arithmetic the controller uses, as the
+  // host-in-the-loop runner does.
+  const svfc::core::SinusoidReference<double> true_reference(sc.reference);
   SummaryBuilder summary(sc.name, loop.dt());
   Vec5 u_cmd = Vec5::Zero();
   SensorNode sensor;
@@ -49,7 +52,7 @@ RunSummary run(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions
     if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
     if (r.send) u_cmd = opt.codec ? quantized_command(r.u_rad.template cast<double>()) : r.u_rad.template cast<double>();
 
-    StepRecord rec = loop.record(t, ref.x1d_rad.template cast<double>());
+    StepRecord rec = loop.record(t, true_reference.at(t).x1d_rad);
     rec.tau = r.tau.template cast<double>();
     rec.eta = r.eta.template cast<double>();
     rec.u_cmd_rad = u_cmd;
