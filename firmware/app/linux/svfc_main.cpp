@@ -192,7 +192,9 @@ template <typename T> int run(const Options& o, const svfc::core::ControllerConf
   std::cerr << "svfc: " << c.steps << " steps, " << c.events << " events, " << c.actuator_frames << " actuator + "
             << c.keepalive_frames << " keepalive + " << c.status_frames << " status frames, rejected rx: length "
             << c.rejects.bad_length << " crc " << c.rejects.bad_crc << " counter " << c.rejects.bad_counter << " unknown-id "
-            << c.rejects.unknown_id << " range " << c.rejects.out_of_range << ", tx failures " << c.tx_failures << '\n';
+            << c.rejects.unknown_id << " range " << c.rejects.out_of_range << ", tx failures " << c.tx_failures << "; bus: "
+            << bus.counters().tx_dropped << " tx dropped (queue full), " << bus.counters().rx_error_frames << " error frames, "
+            << bus.counters().bus_off_events << " bus-off\n";
   return rc;
 }
 
