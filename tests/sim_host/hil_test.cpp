@@ -121,10 +121,16 @@ TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {
 
 TEST(Hil, RealtimeRunsAndReportsJitter) {
   REQUIRE_VCAN();
+  // The machinery, not the paper's transient: started on the reference (no 0.1 rad roll step asking for
+  // hundreds of rad/s^2) and attitude-only, the loop tolerates the timing of an emulated, shared CPU; from
+  // the paper's initial condition a few late commands in the first 50 ms can make the full plant diverge.
   const std::string d = dir("realtime");
-  ASSERT_EQ(cli({"svsim", "hil", "--timing", "realtime", "--duration", "1", "--firmware", kFirmware, "--out-dir", d, "--quiet"}), 0);
+  ASSERT_EQ(cli({"svsim", "hil", "--timing", "realtime", "--duration", "1", "--initial-attitude", "0,0.1,0", "--dynamics",
+                 "attitude-only", "--firmware", kFirmware, "--out-dir", d, "--quiet"}),
+            0);
   const std::string s = slurp(d + "/summary.json");
   EXPECT_GT(json_number(s, "events"), 5.0);
+  EXPECT_LT(json_number(s, "steps"), 1001.0);
   EXPECT_FALSE(std::isnan(json_number(s, "p99")));
   EXPECT_NE(s.find("\"wakeup_lateness_us\""), std::string::npos) << s;
   EXPECT_NE(s.find("\"deadline_misses\""), std::string::npos);

@@ -83,6 +83,7 @@ struct RunCommand {
   std::string out_dir;
   bool quiet = false;
   bool codec = false;
+  std::string initial_attitude;
 };
 
 void add_run_options(CLI::App& app, RunCommand& rc) {
@@ -96,6 +97,15 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
   app.add_option("--scalar", rc.scalar, "Controller arithmetic: double (host) | float (board)")->capture_default_str();
   app.add_option("--out-dir", rc.out_dir, "Write trace.csv and summary.json here")->required();
   app.add_flag("--quiet", rc.quiet, "Do not print the summary table");
+  app.add_option("--initial-attitude", rc.initial_attitude, "PHI,THETA,PSI in rad, instead of the scenario's X1(0)");
+}
+
+
+/// The named scenario, with the initial attitude overridden when asked.
+Scenario scenario_of(const RunCommand& rc) {
+  Scenario sc = find_scenario(rc.scenario);
+  if (!rc.initial_attitude.empty()) sc.initial_euler_rad = parse_triple(rc.initial_attitude, "--initial-attitude");
+  return sc;
 }
 
 /// Write the run's outputs; shared by run and hil.
@@ -127,7 +137,7 @@ Settings scenario_settings(const Scenario& sc) {
 }
 
 int cmd_run(const RunCommand& rc, const ModelOptions& m) {
-  const Scenario& sc = find_scenario(rc.scenario);
+  const Scenario sc = scenario_of(rc);
   const SimConfig cfg = build_config(m, scenario_settings(sc), run_flags(rc));
   ClosedLoopOptions opt;
   opt.duration_s = rc.duration_s > 0.0 ? rc.duration_s : sc.duration_s;
@@ -166,7 +176,7 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
 }
 
 int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
-  const Scenario& sc = find_scenario(rc.scenario);
+  const Scenario sc = scenario_of(rc);
   const SimConfig cfg = build_config(m, scenario_settings(sc), run_flags(rc));
   h.opt.duration_s = rc.duration_s > 0.0 ? rc.duration_s : sc.duration_s;
   h.opt.timing = h.timing == "realtime" ? Timing::realtime : Timing::lockstep;
