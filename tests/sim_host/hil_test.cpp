@@ -82,6 +82,20 @@ TEST(Hil, LockstepInFloatMatchesTheInProcessFloatRun) {
   EXPECT_TRUE(slurp(h + "/trace.csv") == slurp(c + "/trace.csv")) << "the board arithmetic over the bus differs";
 }
 
+TEST(Hil, CustomVehicleParametersReachTheFirmware) {
+  REQUIRE_VCAN();
+  // A custom inertia (no named set) and a changed gain: both processes must run the same controller.
+  const std::string h = dir("custom_h"), c = dir("custom_c");
+  const std::vector<std::string> sets{"--set", "vehicle.jy_kg_m2=4.2", "--set", "controller.p=100,90,110"};
+  std::vector<std::string> hil{"svsim", "hil", "--duration", "0.5", "--firmware", kFirmware, "--out-dir", h, "--quiet"};
+  std::vector<std::string> run{"svsim", "run", "--codec", "--duration", "0.5", "--out-dir", c, "--quiet"};
+  hil.insert(hil.end(), sets.begin(), sets.end());
+  run.insert(run.end(), sets.begin(), sets.end());
+  ASSERT_EQ(cli(hil), 0);
+  ASSERT_EQ(cli(run), 0);
+  EXPECT_TRUE(slurp(h + "/trace.csv") == slurp(c + "/trace.csv"));
+}
+
 TEST(Hil, MalformedFramesAreRejectedAndCountedAndChangeNothing) {
   REQUIRE_VCAN();
   const std::string clean = dir("clean"), dirty = dir("dirty");

@@ -86,8 +86,8 @@ class Firmware {
     if (opt.timing == Timing::realtime) args.insert(args.end(), {"--report", report_path});
     for (const ConfigKey& k : list_keys()) {
       if (k.key.rfind("plant.", 0) == 0 || k.key.rfind("actuator.", 0) == 0 || k.key.rfind("disturbance.", 0) == 0 ||
-          k.key.rfind("model.dynamics", 0) == 0) {
-        continue;  // plant-only keys
+          k.key == "model.dynamics" || k.key == "model.inertia") {
+        continue;  // plant-only keys; the inertia set travels as the vehicle.j* values themselves
       }
       args.push_back("--set");
       args.push_back(k.key + "=" + get_setting(cfg, k.key));
