@@ -36,18 +36,19 @@ def save(fig, out_dir, name):
     print("wrote", path)
 
 
-def angles_with_without(trig, base, out_dir):
+def angles(first, second, labels, title, out_dir, name):
+    """Attitude of two runs against the reference (taken from the first)."""
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for ax, a in zip(axes, ANGLES):
-        ax.plot(base["t"], base[a + "_d"] * DEG, "k--", lw=1, label="reference")
-        ax.plot(base["t"], base[a] * DEG, lw=1.2, label="without trigger")
-        ax.plot(trig["t"], trig[a] * DEG, lw=1.0, label="with trigger")
+        ax.plot(first["t"], first[a + "_d"] * DEG, "k--", lw=1, label="reference")
+        ax.plot(first["t"], first[a] * DEG, lw=1.2, label=labels[0])
+        ax.plot(second["t"], second[a] * DEG, lw=1.0, label=labels[1])
         ax.set_ylabel(a + " (deg)")
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right")
     axes[-1].set_xlabel("t (s)")
-    fig.suptitle("Sec. 4.1: attitude vs reference with and without the event trigger (Fig. 7/8)")
-    save(fig, out_dir, "fig07_08_angles.png")
+    fig.suptitle(title)
+    save(fig, out_dir, name)
 
 
 def control_signals(trig, base, out_dir, window=None, name="fig09_10_control.png"):
@@ -104,20 +105,6 @@ def inter_event(run, title, out_dir, name):
     save(fig, out_dir, name)
 
 
-def two_cases(c1, c2, out_dir):
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
-    for ax, a in zip(axes, ANGLES):
-        ax.plot(c1["t"], c1[a + "_d"] * DEG, "k--", lw=1, label="reference")
-        ax.plot(c1["t"], c1[a] * DEG, lw=1.2, label="case 1: X1(0) = [0.1, 0, 0]")
-        ax.plot(c2["t"], c2[a] * DEG, lw=1.0, label="case 2: X1(0) = [0.2, 0, 0.2]")
-        ax.set_ylabel(a + " (deg)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right")
-    axes[-1].set_xlabel("t (s)")
-    fig.suptitle("Sec. 4.2 under the disturbance: the two initial conditions (Fig. 12-14)")
-    save(fig, out_dir, "fig12_14_cases.png")
-
-
 def observer(run, out_dir):
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for i, ax in enumerate(axes):
@@ -145,14 +132,18 @@ def main(argv):
         else:
             print("missing", path, "- its figures are skipped", file=sys.stderr)
     if "paper-4.1" in runs and "paper-4.1-no-trigger" in runs:
-        angles_with_without(runs["paper-4.1"], runs["paper-4.1-no-trigger"], out_dir)
+        angles(runs["paper-4.1-no-trigger"], runs["paper-4.1"], ("without trigger", "with trigger"),
+               "Sec. 4.1: attitude vs reference with and without the event trigger (Fig. 7/8)", out_dir,
+               "fig07_08_angles.png")
         control_signals(runs["paper-4.1"], runs["paper-4.1-no-trigger"], out_dir)
         control_signals(runs["paper-4.1"], runs["paper-4.1-no-trigger"], out_dir, (2.0, 2.3),
                         "fig09_10_control_zoom.png")
     if "paper-4.1" in runs:
         inter_event(runs["paper-4.1"], "Sec. 4.1 (Fig. 11)", out_dir, "fig11_inter_event.png")
     if "paper-4.2-case1" in runs and "paper-4.2-case2" in runs:
-        two_cases(runs["paper-4.2-case1"], runs["paper-4.2-case2"], out_dir)
+        angles(runs["paper-4.2-case1"], runs["paper-4.2-case2"],
+               ("case 1: X1(0) = [0.1, 0, 0]", "case 2: X1(0) = [0.2, 0, 0.2]"),
+               "Sec. 4.2 under the disturbance: the two initial conditions (Fig. 12-14)", out_dir, "fig12_14_cases.png")
     if "paper-4.2-case1" in runs:
         observer(runs["paper-4.2-case1"], out_dir)
         inter_event(runs["paper-4.2-case1"], "Sec. 4.2 case 1 (Fig. 16)", out_dir, "fig16_inter_event.png")
