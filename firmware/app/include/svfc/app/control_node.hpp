@@ -92,18 +92,22 @@ template <typename T> class ControlNode {
   bool handle(const hal::CanFrame& f) noexcept {
     using namespace hal::can;
     if (f.error) return false;
+    // Decode into locals: a frame rejected at any stage (length, CRC, counter) changes nothing.
     std::uint8_t ctr = 0;
     Status s = Status::ok;
-    int slot = -1;
+    std::size_t i = 0;
+    SensorAttitude att{};
+    SensorRates rate{};
+    SensorVelocity vel{};
     if (f.id == kSensorAttitudeId) {
-      s = decode(f, att_in_, ctr);
-      slot = 0;
+      s = decode(f, att, ctr);
+      i = 0;
     } else if (f.id == kSensorRatesId) {
-      s = decode(f, rate_in_, ctr);
-      slot = 1;
+      s = decode(f, rate, ctr);
+      i = 1;
     } else if (f.id == kSensorVelocityId) {
-      s = decode(f, vel_in_, ctr);
-      slot = 2;
+      s = decode(f, vel, ctr);
+      i = 2;
     } else if (is_actuator_id(f.id) || f.id == kFirmwareStatusId) {
       return false;  // our own traffic as other nodes see it (or a peer's); not for this node
     } else {
@@ -114,16 +118,14 @@ template <typename T> class ControlNode {
       count_reject(s);
       return false;
     }
-    const auto i = static_cast<std::size_t>(slot);
     if (seq_[i].check(ctr) != Status::ok) {
       ++counters_.rejects.bad_counter;
       return false;
     }
     seq_[i].commit(ctr);
-    // Decoded values go to the slot only now: a rejected frame changes nothing.
-    if (slot == 0) att_ = att_in_;
-    if (slot == 1) rate_ = rate_in_;
-    if (slot == 2) vel_ = vel_in_;
+    if (i == 0) att_ = att;
+    if (i == 1) rate_ = rate;
+    if (i == 2) vel_ = vel;
     ctr_[i] = ctr;
     got_[i] = true;
     if (got_[0] && got_[1] && got_[2] && ctr_[0] == ctr_[1] && ctr_[1] == ctr_[2]) {
@@ -203,9 +205,9 @@ template <typename T> class ControlNode {
   bool trigger_enabled_;
   NodeCounters counters_{};
 
-  hal::can::SensorAttitude att_{}, att_in_{};
-  hal::can::SensorRates rate_{}, rate_in_{};
-  hal::can::SensorVelocity vel_{}, vel_in_{};
+  hal::can::SensorAttitude att_{};
+  hal::can::SensorRates rate_{};
+  hal::can::SensorVelocity vel_{};
   hal::can::SequenceCheck seq_[3]{};
   std::uint8_t ctr_[3]{};
   bool got_[3]{};

@@ -37,10 +37,12 @@ template <typename T> class Allocator {
   [[nodiscard]] const Eigen::Matrix<T, 5, 3>& b_plus() const noexcept { return b_plus_; }
 
   /// u = B^+ H^-1 eta for the attitude (phi, theta); eta in rad/s^2 in Euler-rate axes, u in rad.
-  [[nodiscard]] Vec5<T> allocate(const Vec3<T>& eta, T phi, T theta) const noexcept {
-    const Mat3<T> h_inv = model::euler_rate_matrix_inverse(phi, theta);
-    const Vec3<T> body = h_inv * eta;
+  [[nodiscard]] Vec5<T> allocate(const Vec3<T>& eta, const model::EulerTrig<T>& attitude) const noexcept {
+    const Vec3<T> body = model::euler_rate_matrix_inverse(attitude) * eta;
     return b_plus_ * body;
+  }
+  [[nodiscard]] Vec5<T> allocate(const Vec3<T>& eta, T phi, T theta) const noexcept {
+    return allocate(eta, model::EulerTrig<T>::of(phi, theta));
   }
 
  private:

@@ -58,7 +58,7 @@ template <typename T> class Controller {
   /// One control step at t_k. On a non-ok status the previous command is held, nothing is sent and the
   /// internal state (observer, trigger) is left unchanged.
   [[nodiscard]] StepResult<T> step(const Measurement<T>& m, const Reference<T>& ref) noexcept {
-    using std::abs; using std::cos; using std::isfinite;
+    using std::abs; using std::isfinite;
     StepResult<T> out = held_;
     out.event = false;
     out.send = false;
@@ -68,13 +68,13 @@ template <typename T> class Controller {
         !all_finite(ref.x1d_ddot_rad_s2)) {
       return finish(out, Status::non_finite_measurement);
     }
-    const T phi = m.euler_rad.x(), theta = m.euler_rad.y();
-    if (!(abs(cos(theta)) >= singular_cos_)) return finish(out, Status::singular_attitude);
+    const model::EulerTrig<T> trig = model::EulerTrig<T>::of(m.euler_rad.x(), m.euler_rad.y());
+    if (!(abs(trig.cos_theta) >= singular_cos_)) return finish(out, Status::singular_attitude);
 
-    const Mat3<T> h = model::euler_rate_matrix(phi, theta);
+    const Mat3<T> h = model::euler_rate_matrix(trig);
     const Vec3<T>& x2 = m.omega_body_rad_s;
     const Vec3<T> x1_dot = h * x2;
-    const Mat3<T> h_dot = model::euler_rate_matrix_derivative(phi, theta, x1_dot.x(), x1_dot.y());
+    const Mat3<T> h_dot = model::euler_rate_matrix_derivative(trig, x1_dot.x(), x1_dot.y());
     const Vec3<T> e1 = wrap(m.euler_rad - ref.x1d_rad);
     const Vec3<T> e2 = x1_dot - ref.x1d_dot_rad_s;
     const Vec3<T> f = h * (plane_acceleration(m) + model_.gyroscopic_acceleration(x2)) + h_dot * x2 -
@@ -87,7 +87,7 @@ template <typename T> class Controller {
     const TriggerDecision<T> d = trigger_.update(law.tau);
     const Vec3<T>& eta = trigger_.eta();
     if (d.event || hold_tau_) {
-      const Vec5<T> u = allocator_.allocate(eta, phi, theta);
+      const Vec5<T> u = allocator_.allocate(eta, trig);
       out.send = d.event || u != held_.u_rad;
       out.u_rad = u;
     }
