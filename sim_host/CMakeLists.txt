@@ -9,7 +9,7 @@ svfc_warnings(svsim_plant)
 
 add_library(svsim_config STATIC config/src/sim_config.cpp)
 target_include_directories(svsim_config PUBLIC config/include)
-target_link_libraries(svsim_config PUBLIC svsim_plant svfc::config)
+target_link_libraries(svsim_config PUBLIC svsim_plant svsim_nodes svfc::config)
 svfc_warnings(svsim_config)
 
 add_library(svsim_output STATIC output/src/csv.cpp output/src/step_record.cpp output/src/traffic.cpp output/src/wire_bits.cpp)
@@ -36,6 +36,11 @@ target_include_directories(svsim_faults PUBLIC faults/include)
 target_link_libraries(svsim_faults PUBLIC svfc::hal_api PRIVATE svsim_config svfc::can_protocol)
 svfc_warnings(svsim_faults)
 
+add_library(svsim_campaign STATIC campaign/src/campaign.cpp)
+target_include_directories(svsim_campaign PUBLIC campaign/include)
+target_link_libraries(svsim_campaign PUBLIC svsim_runners svsim_config svsim_scenarios PRIVATE Threads::Threads)
+svfc_warnings(svsim_campaign)
+
 add_library(svsim_runners STATIC runners/src/open_loop.cpp runners/src/closed_loop.cpp runners/src/hil.cpp
   runners/src/firmware_process.cpp)
 target_include_directories(svsim_runners PUBLIC runners/include)
@@ -45,7 +50,7 @@ svfc_warnings(svsim_runners)
 
 add_library(svsim_app STATIC app/src/commands.cpp)
 target_include_directories(svsim_app PUBLIC app/include)
-target_link_libraries(svsim_app PRIVATE svsim_runners svsim_config CLI11::CLI11)
+target_link_libraries(svsim_app PRIVATE svsim_runners svsim_campaign svsim_config CLI11::CLI11)
 svfc_warnings(svsim_app)
 
 add_executable(svsim app/src/main.cpp)

@@ -41,6 +41,12 @@ svfc_test(closed_loop_tests LABEL closed_loop
   SOURCES sim_host/closed_loop_test.cpp
   LIBS svsim_runners svsim_app)
 
+svfc_test(campaign_tests LABEL closed_loop
+  SOURCES sim_host/campaign_test.cpp
+  LIBS svsim_campaign)
+add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_cli_test.sh $<TARGET_FILE:svsim>)
+set_tests_properties(sweep_cli PROPERTIES LABELS closed_loop)
+
 svfc_test(hal_tests LABEL unit
   SOURCES hal/protocol_test.cpp
   LIBS svfc::can_protocol svfc_hal_inprocess)

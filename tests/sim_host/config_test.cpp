@@ -144,10 +144,12 @@ TEST(Config, OnlyFirmwareKeysGoToTheFirmware) {
     EXPECT_NE(kv.rfind("actuator.", 0), 0u) << kv;
     EXPECT_NE(kv.rfind("plant.", 0), 0u) << kv;
     EXPECT_NE(kv.rfind("disturbance.", 0), 0u) << kv;
+    EXPECT_NE(kv.rfind("sensor.", 0), 0u) << kv;
   }
   for (const ConfigKey& k : list_keys()) {
     const bool plant_side = k.key.rfind("plant.", 0) == 0 || k.key.rfind("actuator.", 0) == 0 ||
-                            k.key.rfind("disturbance.", 0) == 0 || k.key == "model.dynamics";
+                            k.key.rfind("disturbance.", 0) == 0 || k.key.rfind("sensor.", 0) == 0 ||
+                            k.key == "model.dynamics";
     EXPECT_EQ(k.firmware, !plant_side) << k.key;
   }
 }

@@ -3,6 +3,7 @@
 // groups its three frames by alive counter; the traffic meter and the candump log.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -100,6 +101,63 @@ TEST(Traffic, CandumpLogFormat) {
   ASSERT_EQ(line.size(), std::string("(1700000000.001500) vcan0 0A3#XX020CFE").size());
   EXPECT_EQ(line.substr(0, 30), "(1700000000.001500) vcan0 0A3#");
   EXPECT_EQ(line.substr(32), "020CFE");
+}
+
+TEST(SensorNoise, BiasShiftsAndNoiseSpreadsEachChannelAsConfigured) {
+  SensorConfig c;
+  c.bias_attitude_rad = {0.01, -0.02, 0.0};
+  c.noise_attitude_rad = {0.0, 0.0, 0.003};
+  c.bias_rate_rad_s = {0.0, 0.0, 0.5};
+  c.noise_rate_rad_s = {0.1, 0.0, 0.0};
+  c.noise_velocity_m_s = {0.0, 0.2};
+  c.seed = 42;
+  ASSERT_TRUE(c.noisy());
+  SensorNoise noise(c);
+  const int n = 20000;
+  double psi_sum = 0, psi_sq = 0, p_sum = 0, p_sq = 0, w_sq = 0;
+  for (int k = 0; k < n; ++k) {
+    SensorSample s{};  // a vehicle at rest, level: every channel's true value is 0
+    noise.apply(s);
+    // Channels with only a bias carry exactly the bias; channels without either stay exactly 0.
+    ASSERT_EQ(s.attitude.phi_rad, 0.01);
+    ASSERT_EQ(s.attitude.theta_rad, -0.02);
+    ASSERT_EQ(s.rates.q_rad_s, 0.0);
+    ASSERT_EQ(s.rates.r_rad_s, 0.5);
+    ASSERT_EQ(s.velocity.v_m_s, 0.0);
+    psi_sum += s.attitude.psi_rad;
+    psi_sq += s.attitude.psi_rad * s.attitude.psi_rad;
+    p_sum += s.rates.p_rad_s;
+    p_sq += s.rates.p_rad_s * s.rates.p_rad_s;
+    w_sq += s.velocity.w_m_s * s.velocity.w_m_s;
+  }
+  // Zero-mean white noise of the configured SD: mean within 5 SE (sd/sqrt(n)), SD within 5 SE of an SD
+  // estimate (sd/sqrt(2n)).
+  EXPECT_NEAR(psi_sum / n, 0.0, 5 * 0.003 / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(psi_sq / n), 0.003, 5 * 0.003 / std::sqrt(2.0 * n));
+  EXPECT_NEAR(p_sum / n, 0.0, 5 * 0.1 / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(p_sq / n), 0.1, 5 * 0.1 / std::sqrt(2.0 * n));
+  EXPECT_NEAR(std::sqrt(w_sq / n), 0.2, 5 * 0.2 / std::sqrt(2.0 * n));
+}
+
+TEST(SensorNoise, TheSeedFixesTheSequence) {
+  SensorConfig c;
+  c.noise_rate_rad_s = {0.1, 0.1, 0.1};
+  c.seed = 7;
+  SensorNoise a(c), b(c);
+  c.seed = 8;
+  SensorNoise other(c);
+  bool differs = false;
+  for (int k = 0; k < 10; ++k) {
+    SensorSample sa{}, sb{}, so{};
+    a.apply(sa);
+    b.apply(sb);
+    other.apply(so);
+    EXPECT_EQ(sa.rates.p_rad_s, sb.rates.p_rad_s);
+    EXPECT_EQ(sa.rates.r_rad_s, sb.rates.r_rad_s);
+    differs = differs || sa.rates.p_rad_s != so.rates.p_rad_s;
+  }
+  EXPECT_TRUE(differs);
+  EXPECT_FALSE(SensorConfig{}.noisy());
 }
 
 }  // namespace

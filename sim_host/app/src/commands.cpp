@@ -12,6 +12,7 @@
 #include <optional>
 #include <sstream>
 
+#include "svsim/campaign/campaign.hpp"
 #include "svsim/config/sim_config.hpp"
 #include "svsim/runners/closed_loop.hpp"
 #include "svsim/runners/hil.hpp"
@@ -252,6 +253,86 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   return kExitOk;
 }
 
+/// Options of `sweep`: the base run (scenario, profile, keys) and the campaign over it.
+struct SweepCommand {
+  std::string scenario = "paper-4.1";
+  std::optional<double> duration_s;
+  std::string scalar = "double";
+  bool codec = false;
+  bool no_trigger = false;
+  std::vector<std::string> grid, dists;
+  std::string shard;
+  bool quiet = false;
+  std::string initial_attitude;
+  CampaignSpec spec;
+};
+
+void add_sweep_options(CLI::App& app, SweepCommand& sw) {
+  app.add_option("--scenario", sw.scenario, "Scenario name (svsim scenarios) or a .toml file")->capture_default_str();
+  app.add_option("--duration", sw.duration_s, "Simulated time of every run in s (default: the scenario's)")
+      ->check(number_in(kPositive));
+  app.add_option("--scalar", sw.scalar, "Controller arithmetic: double | float")->capture_default_str();
+  app.add_flag("--codec", sw.codec, "Every run through the CAN codec and the firmware application");
+  app.add_flag("--no-trigger", sw.no_trigger, "Every run periodic (the baseline)");
+  app.add_option("--initial-attitude", sw.initial_attitude, "PHI,THETA,PSI in rad, instead of the scenario's X1(0)");
+  app.add_option("--grid", sw.grid, "KEY=V1,V2,... or KEY=LO:HI:N (repeatable; the Cartesian product)");
+  app.add_option("--mc", sw.spec.mc_runs, "Monte Carlo: N runs (per grid point) drawn from the --dist keys")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--dist", sw.dists, "KEY=uniform(LO,HI) | normal(MEAN,SD) | loguniform(LO,HI) (repeatable)");
+  app.add_option("--seed", sw.spec.seed, "Campaign seed (every run's seed derives from it and its index)")
+      ->capture_default_str();
+  app.add_option("--shard", sw.shard, "K/N: run only the K-th of N disjoint slices (index % N == K-1)");
+  app.add_option("--jobs,-j", sw.spec.jobs, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--converged-deg", sw.spec.converged_deg,
+                 "A run has converged when roll and pitch stay within this over the final window")
+      ->check(number_in(kPositive))
+      ->capture_default_str();
+  app.add_option("--out", sw.spec.out_path, "Campaign CSV (one row per run)")->required();
+  app.add_flag("--resume", sw.spec.resume, "Continue the campaign in --out, skipping the runs it already holds");
+  app.add_flag("--quiet", sw.quiet, "No progress output");
+}
+
+int cmd_sweep(SweepCommand& sw, const ModelOptions& m) {
+  for (const std::string& g : sw.grid) sw.spec.grid.push_back(parse_grid(g));
+  for (const std::string& d : sw.dists) sw.spec.distributions.push_back(parse_distribution(d));
+  if (!sw.shard.empty()) parse_shard(sw.shard, sw.spec);
+  if (sw.spec.mc_runs > 0 && sw.spec.distributions.empty()) throw ConfigError("--mc: no --dist to draw from");
+  if (sw.spec.mc_runs == 0 && !sw.spec.distributions.empty()) throw ConfigError("--dist: give --mc N as well");
+  sw.spec.progress = !sw.quiet;
+  CampaignBase base;
+  RunCommand rc;
+  rc.scenario = sw.scenario;
+  rc.duration_s = sw.duration_s;
+  rc.no_trigger = sw.no_trigger;
+  rc.initial_attitude = sw.initial_attitude;
+  base.scenario = scenario_of(rc);
+  base.config = build_config(m, &base.scenario, run_flags(rc));
+  base.options.duration_s = run_length(rc, base.scenario, base.config);
+  base.options.codec = sw.codec;
+  if (sw.scalar == "float") base.options.scalar = Scalar::single;
+  else if (sw.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + sw.scalar + "'");
+  // Every grid value must parse for its key before the first row is written (a drawn value outside a key's
+  // range is that run's "invalid" row instead).
+  for (const GridAxis& g : sw.spec.grid) {
+    if (g.key.rfind("init.", 0) == 0) continue;
+    for (const std::string& v : g.values) {
+      SimConfig probe = base.config;
+      apply_setting(probe, g.key, v);
+    }
+  }
+  const CampaignResult r = run_campaign(sw.spec, base);
+  std::cout << "sweep: " << r.run << " runs in " << std::fixed << std::setprecision(1) << r.wall_s << " s";
+  if (r.skipped > 0) std::cout << " (" << r.skipped << " already done)";
+  std::cout << "; ok " << r.ok << ", diverged " << r.diverged << ", invalid " << r.invalid;
+  if (!r.interrupted) std::cout << "; converged " << r.converged << " of " << r.total;
+  std::cout << "\nwrote " << sw.spec.out_path << '\n';
+  if (r.interrupted) {
+    std::cerr << "svsim: sweep interrupted; --resume continues it\n";
+    return kExitRuntime;
+  }
+  return kExitOk;
+}
+
 int cmd_keys() {
   for (const ConfigKey& k : list_keys()) {
     std::cout << std::left << std::setw(34) << k.key << (k.firmware ? " [fw] " : " [sim]") << " default "
@@ -312,6 +393,18 @@ int svsim_main(int argc, char** argv) {
   add_model_options(*hil, hil_model);
   add_hil_options(*hil, hc);
 
+  // sweep, merge
+  CLI::App* sweep = app.add_subcommand("sweep", "A campaign: grid and Monte Carlo over configuration keys, all cores");
+  ModelOptions sweep_model;
+  SweepCommand sw;
+  add_sweep_options(*sweep, sw);
+  add_model_options(*sweep, sweep_model);
+  CLI::App* merge = app.add_subcommand("merge", "Merge the shard files of one campaign into one, sorted by run index");
+  std::vector<std::string> merge_inputs;
+  std::string merge_out;
+  merge->add_option("inputs", merge_inputs, "Shard CSV files")->required()->check(CLI::ExistingFile);
+  merge->add_option("--out", merge_out, "Merged CSV")->required();
+
   CLI::App* keys = app.add_subcommand("keys", "List every configuration key with its default and meaning");
   CLI::App* scen = app.add_subcommand("scenarios", "List the scenarios (scenarios/*.toml)");
   CLI::App* prof = app.add_subcommand("profiles", "List the controller profiles (profiles/*.toml)");
@@ -328,6 +421,12 @@ int svsim_main(int argc, char** argv) {
     if (prof->parsed()) return cmd_profiles();
     if (run->parsed()) return cmd_run(rc, run_model);
     if (hil->parsed()) return cmd_hil(hil_rc, hc, hil_model);
+    if (sweep->parsed()) return cmd_sweep(sw, sweep_model);
+    if (merge->parsed()) {
+      merge_campaigns(merge_inputs, merge_out);
+      std::cout << "wrote " << merge_out << '\n';
+      return kExitOk;
+    }
     if (ol->parsed()) {
       const SimConfig cfg = build_config(ol_model, nullptr, {});
       if (!initial_attitude.empty()) ol_opt.initial_euler_rad = parse_triple(initial_attitude, "--initial-attitude");

@@ -100,6 +100,37 @@ cfgk::Registry<SimConfig> build_registry() {
   num(
       "actuator.fin.lag_s", "servo first-order time constant (each fin)",
       [](SimConfig& c) -> double& { return c.actuators.fin.lag_s; }, cfgk::positive());
+  // The emulated sensor's errors.
+  const auto sensor3 = [&r](const char* name, const char* help, std::array<double, 3> SensorConfig::*f,
+                            cfgk::Range range) {
+    r.add(cfgk::array_key<SimConfig, 3>(
+        std::string("sensor.") + name, help, [f](SimConfig& c) -> std::array<double, 3>& { return c.sensor.*f; },
+        range));
+  };
+  const auto sensor2 = [&r](const char* name, const char* help, std::array<double, 2> SensorConfig::*f,
+                            cfgk::Range range) {
+    r.add(cfgk::array_key<SimConfig, 2>(
+        std::string("sensor.") + name, help, [f](SimConfig& c) -> std::array<double, 2>& { return c.sensor.*f; },
+        range));
+  };
+  sensor3("noise_attitude_rad", "attitude noise, standard deviation per axis", &SensorConfig::noise_attitude_rad,
+          cfgk::non_negative());
+  sensor3("bias_attitude_rad", "attitude bias per axis", &SensorConfig::bias_attitude_rad, cfgk::any_finite());
+  sensor3("noise_rate_rad_s", "body-rate noise, standard deviation", &SensorConfig::noise_rate_rad_s,
+          cfgk::non_negative());
+  sensor3("bias_rate_rad_s", "body-rate bias", &SensorConfig::bias_rate_rad_s, cfgk::any_finite());
+  sensor2("noise_velocity_m_s", "body-velocity (v, w) noise, standard deviation", &SensorConfig::noise_velocity_m_s,
+          cfgk::non_negative());
+  sensor2("bias_velocity_m_s", "body-velocity (v, w) bias", &SensorConfig::bias_velocity_m_s, cfgk::any_finite());
+  r.add({"sensor.seed", "seed of the sensor noise (a campaign sets it per run)",
+         [](SimConfig& c, std::string_view v) {
+           double x = 0.0;
+           std::string why = cfgk::parse_number(v, {0.0, 1.8446744073709552e19, true}, x);
+           if (why.empty() && x != std::floor(x)) why = "must be a whole number";
+           if (why.empty()) c.sensor.seed = static_cast<std::uint64_t>(std::stoull(cfgk::Registry<int>::trim(v)));
+           return why;
+         },
+         [](const SimConfig& c) { return std::to_string(c.sensor.seed); }});
   return r;
 }
 

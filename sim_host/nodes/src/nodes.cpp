@@ -16,8 +16,52 @@ SensorSample sample_of(const State& x, std::uint16_t seq) {
   return s;
 }
 
+bool SensorConfig::noisy() const {
+  for (const auto* a : {&noise_attitude_rad, &bias_attitude_rad, &noise_rate_rad_s, &bias_rate_rad_s}) {
+    for (double v : *a) {
+      if (v != 0.0) return true;
+    }
+  }
+  for (const auto* a : {&noise_velocity_m_s, &bias_velocity_m_s}) {
+    for (double v : *a) {
+      if (v != 0.0) return true;
+    }
+  }
+  return false;
+}
+
+double SensorNoise::gauss() {
+  if (have_spare_) {
+    have_spare_ = false;
+    return spare_;
+  }
+  const auto next = [this] {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+    return static_cast<double>((z ^ (z >> 31U)) >> 11U) * 0x1.0p-53;
+  };
+  const double u1 = 1.0 - next(), u2 = next();
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  spare_ = r * std::sin(2.0 * M_PI * u2);
+  have_spare_ = true;
+  return r * std::cos(2.0 * M_PI * u2);
+}
+
+void SensorNoise::apply(SensorSample& s) {
+  if (!c_.noisy()) return;
+  double* att[3] = {&s.attitude.phi_rad, &s.attitude.theta_rad, &s.attitude.psi_rad};
+  double* rate[3] = {&s.rates.p_rad_s, &s.rates.q_rad_s, &s.rates.r_rad_s};
+  double* vel[2] = {&s.velocity.v_m_s, &s.velocity.w_m_s};
+  for (std::size_t i = 0; i < 3; ++i)
+    *att[i] = std::remainder(*att[i] + c_.bias_attitude_rad[i] + c_.noise_attitude_rad[i] * gauss(), 2 * M_PI);
+  for (std::size_t i = 0; i < 3; ++i) *rate[i] += c_.bias_rate_rad_s[i] + c_.noise_rate_rad_s[i] * gauss();
+  for (std::size_t i = 0; i < 2; ++i) *vel[i] += c_.bias_velocity_m_s[i] + c_.noise_velocity_m_s[i] * gauss();
+}
+
 std::array<svfc::hal::CanFrame, 3> SensorNode::frames(const State& x) {
-  const SensorSample s = sample_of(x, seq_);
+  SensorSample s = sample_of(x, seq_);
+  if (noisy_) noise_.apply(s);
   std::array<svfc::hal::CanFrame, 3> f{};
   // Sensor values saturate (flagged) rather than fail; non-finite states never reach here (the plant
   // stops first), so encode cannot fail.

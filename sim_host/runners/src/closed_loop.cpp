@@ -61,10 +61,18 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
   SummaryBuilder summary(sc.name, loop.dt());
   summary.set_travel(loop.travel_rad());
   set_final_window(summary, opt.duration_s);
+  SensorNoise noise(cfg.sensor);
+  const bool noisy = cfg.sensor.noisy();
   Vec5 u_cmd = Vec5::Zero();
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
-    const svfc::core::StepResult<T>& r = controller.step(measure<T>(loop.state()), reference.at(t));
+    svfc::core::Measurement<T> m = measure<T>(loop.state());
+    if (noisy) {
+      SensorSample sample = sample_of(loop.state(), 0);
+      noise.apply(sample);
+      m = measurement_of<T>(sample);
+    }
+    const svfc::core::StepResult<T>& r = controller.step(m, reference.at(t));
     if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
     if (r.send) u_cmd = r.u_rad.template cast<double>();
     StepRecord rec = loop.record(t, true_reference.at(t).x1d_rad);
@@ -96,7 +104,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   }
   svfc::core::ReferenceGenerator<double> true_reference(cfg.firmware.reference);
   true_reference.set_table(cfg.firmware.table_rows.data(), cfg.firmware.table_rows.size());
-  SensorNode sensor;
+  SensorNode sensor(cfg.sensor);
   ActuatorNodes nodes(opt.actuator_nodes, cfg.actuators.neutral_rad);
   SummaryBuilder summary(sc.name, loop.dt());
   summary.set_travel(loop.travel_rad());

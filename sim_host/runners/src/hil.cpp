@@ -144,6 +144,7 @@ class HilSession {
         sink_(sink),
         loop_(cfg, sc, opt.duration_s),
         nodes_(opt.actuator_nodes, cfg.actuators.neutral_rad),
+        sensor_(cfg.sensor),
         faults_(opt.faults, opt.fault_seed, loop_.dt()),
         reference_(cfg.firmware.reference),
         summary_(sc.name, loop_.dt()) {

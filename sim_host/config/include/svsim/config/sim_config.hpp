@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "svfc/app/config.hpp"
+#include "svsim/nodes/nodes.hpp"
 #include "svsim/plant/actuators.hpp"
 #include "svsim/plant/plant.hpp"
 
@@ -26,6 +27,7 @@ struct SimConfig {
   svfc::config::FirmwareConfig firmware{};          ///< The firmware's configuration (controller, its vehicle model).
   PlantConfig plant{};                              ///< plant.vehicle is derived by finalize(): see the header comment.
   ActuatorConfig actuators{};                       ///< The simulated actuators (the plant's truth).
+  SensorConfig sensor{};                            ///< The emulated sensor's bias and noise.
   std::map<std::string, double> plant_vehicle_set;  ///< plant.vehicle.X, by field name.
   std::map<std::string, double> plant_vehicle_scale;  ///< plant.scale.X, by field name ("inertia": all three J).
 };

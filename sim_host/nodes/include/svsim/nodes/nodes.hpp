@@ -23,6 +23,30 @@ struct SensorSample {
 
 [[nodiscard]] SensorSample sample_of(const State& x, std::uint16_t seq);
 
+/// The emulated sensor's errors: a constant bias and white Gaussian noise per channel (attitude, rates, body
+/// velocity), from a seeded SplitMix64 stream (explicit Box-Muller, the same draws on every platform).
+struct SensorConfig {
+  std::array<double, 3> noise_attitude_rad{}, bias_attitude_rad{};
+  std::array<double, 3> noise_rate_rad_s{}, bias_rate_rad_s{};
+  std::array<double, 2> noise_velocity_m_s{}, bias_velocity_m_s{};
+  std::uint64_t seed = 1;
+  [[nodiscard]] bool noisy() const;
+};
+
+class SensorNoise {
+ public:
+  explicit SensorNoise(const SensorConfig& c) : c_(c), state_(c.seed) {}
+  /// Add the bias and a fresh noise draw to every channel of s (nothing when the config is all zero).
+  void apply(SensorSample& s);
+
+ private:
+  double gauss();
+  SensorConfig c_;
+  std::uint64_t state_;
+  bool have_spare_ = false;
+  double spare_ = 0.0;
+};
+
 /// What the firmware sees of a sample after the codec (encode then decode): the quantised measurement.
 template <typename T> [[nodiscard]] svfc::core::Measurement<T> measurement_of(const SensorSample& s) {
   svfc::core::Measurement<T> m;
@@ -35,6 +59,8 @@ template <typename T> [[nodiscard]] svfc::core::Measurement<T> measurement_of(co
 
 class SensorNode {
  public:
+  SensorNode() = default;
+  explicit SensorNode(const SensorConfig& c) : noise_(c), noisy_(c.noisy()) {}
   /// The frames of the sample of state x; all three carry the same alive counter.
   [[nodiscard]] std::array<svfc::hal::CanFrame, 3> frames(const State& x);
   /// The decoded form of the last frames(): bit-identical to what a receiver decodes.
@@ -45,6 +71,8 @@ class SensorNode {
   std::uint8_t counter_ = 0;
   std::uint16_t seq_ = 0;
   SensorSample decoded_{};
+  SensorNoise noise_{SensorConfig{}};
+  bool noisy_ = false;
 };
 
 /// Round-trip a command through the actuator frame codec (what an actuator node applies).
