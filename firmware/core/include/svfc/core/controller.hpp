@@ -208,6 +208,7 @@ template <typename T> class Controller {
     servo_.reset();
     governor_.reset();
     heave_.reset();
+    sent_once_ = false;  // no slew limit from a command that is forgotten (held_ is zero now)
     since_send_ = 0;
     held_ = StepResult<T>{};
   }
