@@ -25,7 +25,7 @@ svfc_test(sim_host_tests LABEL unit
   LIBS svsim_runners svsim_config svsim_plant svsim_nodes svsim_output)
 
 svfc_test(firmware_core_tests LABEL unit
-  SOURCES firmware/core_test.cpp
+  SOURCES firmware/core_test.cpp firmware/kinematics_test.cpp firmware/law_hand_test.cpp firmware/allocation_test.cpp
   LIBS svfc::core)
 
 # Replaces malloc/operator new to count them: its own executable. The sanitizers own malloc, so this suite
@@ -41,7 +41,7 @@ svfc_test(closed_loop_tests LABEL closed_loop
   LIBS svsim_runners svsim_app)
 
 svfc_test(hal_tests LABEL unit
-  SOURCES hal/protocol_test.cpp
+  SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp
   LIBS svfc::can_protocol svfc_hal_inprocess)
 target_compile_definitions(hal_tests PRIVATE SVFC_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/svfc.dbc")
 
@@ -53,7 +53,7 @@ target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>"
 add_dependencies(hil_tests svfc)
 
 svfc_test(firmware_app_tests LABEL unit
-  SOURCES firmware/control_node_test.cpp
+  SOURCES firmware/control_node_test.cpp firmware/control_node_modes_test.cpp
   LIBS svfc::app svfc_hal_inprocess)
 
 svfc_test(board_selftest_tests LABEL unit
