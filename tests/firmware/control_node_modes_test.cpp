@@ -1,0 +1,444 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// ControlNode's paths that the bus and the clock decide: transmit failures and bus-off, transmit deadlines,
+// the failsafe mode machine step by step, the stale-sample boundary, the keepalive and status schedules, the
+// status frame byte by byte (CRC-8 SAE J1850 recomputed here bit by bit, not with hal/crc8.hpp) and the
+// reference table. Expected step indices and counts are worked out in the comments from NodeConfig.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "svfc/app/control_node.hpp"
+#include "svfc/hal/inprocess_bus.hpp"
+
+namespace svfc::app {
+namespace {
+
+namespace can = hal::can;
+
+/// CRC-8 SAE J1850 as a bit-serial shift register (poly x^8 + x^4 + x^3 + x^2 + 1 = 0x1D, init 0xFF, message
+/// bits MSB first, final XOR 0xFF): the textbook LFSR, written independently of hal/crc8.hpp.
+std::uint8_t crc8_bitwise(const std::vector<std::uint8_t>& bytes) {
+  unsigned reg = 0xFF;
+  for (std::uint8_t byte : bytes) {
+    for (int bit = 7; bit >= 0; --bit) {
+      const unsigned in = (byte >> bit) & 1U;
+      const unsigned feedback = ((reg >> 7) & 1U) ^ in;
+      reg = (reg << 1) & 0xFFU;
+      if (feedback != 0) reg ^= 0x1DU;
+    }
+  }
+  return static_cast<std::uint8_t>(reg ^ 0xFFU);
+}
+
+/// The frame's CRC per the protocol (E2E profile 1 style): data ID low byte, high byte, then bytes 1..len-1.
+std::uint8_t frame_crc_bitwise(std::uint32_t id, const std::vector<std::uint8_t>& bytes_from_1) {
+  std::vector<std::uint8_t> msg{static_cast<std::uint8_t>(id & 0xFF), static_cast<std::uint8_t>((id >> 8) & 0xFF)};
+  msg.insert(msg.end(), bytes_from_1.begin(), bytes_from_1.end());
+  return crc8_bitwise(msg);
+}
+
+TEST(Crc8Bitwise, TheTestsOwnCrcHasThePublishedCheckValue) {
+  // CRC-8/SAE-J1850 catalogue: check("123456789") = 0x4B; AUTOSAR SWS_Crc: {00 00 00 00} -> 0x59,
+  // {F2 01 83} -> 0x37, {FF FF FF FF} -> 0x74.
+  EXPECT_EQ(crc8_bitwise({'1', '2', '3', '4', '5', '6', '7', '8', '9'}), 0x4B);
+  EXPECT_EQ(crc8_bitwise({0x00, 0x00, 0x00, 0x00}), 0x59);
+  EXPECT_EQ(crc8_bitwise({0xF2, 0x01, 0x83}), 0x37);
+  EXPECT_EQ(crc8_bitwise({0xFF, 0xFF, 0xFF, 0xFF}), 0x74);
+}
+
+struct Rig {
+  hal::InProcessMedium medium;
+  hal::InProcessBus* fw = medium.attach();
+  hal::InProcessBus* sim = medium.attach();
+  std::uint8_t ctr = 0;
+
+  void send_sample(double phi, double theta = 0.0) {
+    hal::CanFrame f;
+    ASSERT_EQ(can::encode(can::SensorAttitude{phi, theta, 0.0, false}, ctr, f), Status::ok);
+    ASSERT_EQ(sim->send(f), Status::ok);
+    ASSERT_EQ(can::encode(can::SensorRates{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
+    ASSERT_EQ(sim->send(f), Status::ok);
+    ASSERT_EQ(can::encode(can::SensorVelocity{0.0, 0.0, ctr, false}, ctr, f), Status::ok);
+    ASSERT_EQ(sim->send(f), Status::ok);
+    ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
+  }
+  std::vector<hal::CanFrame> drain() {
+    std::vector<hal::CanFrame> out;
+    for (hal::CanFrame f; sim->receive(f) == Status::ok;) out.push_back(f);
+    return out;
+  }
+};
+
+/// No event after the first (the held command must be kept alive by keepalives alone).
+core::ControllerConfig quiet_trigger() {
+  core::ControllerConfig cfg{};
+  cfg.g_et = 1e9;
+  cfg.chi1 = 0.0111;  // chi1 is derived from g_et by default; keep the paper's value
+  return cfg;
+}
+
+/// One step with a fresh sample stamped at k.
+StepOutcome step_with_sample(ControlNode<double>& node, Rig& rig, std::uint64_t k, double phi = 0.001) {
+  rig.send_sample(phi);
+  EXPECT_TRUE(node.poll_bus()) << k;
+  node.stamp_sample(k);
+  return node.step(k);
+}
+
+// Keepalive every keepalive_steps of silence after the last command (k - last >= 10): with one event at k = 0
+// and keepalive_steps = 10, keepalives go out at exactly k = 10, 20, ..., 90; status frames (status_steps = 25)
+// at k = 0, 25, 50, 75.
+TEST(ControlNodeSchedule, KeepaliveAndStatusAtTheExactSteps) {
+  Rig rig;
+  NodeConfig nc;
+  nc.keepalive_steps = 10;
+  nc.status_steps = 25;
+  ControlNode<double> node(quiet_trigger(), nc, *rig.fw);
+  std::vector<std::uint64_t> keepalive_at, status_at, command_at;
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    const StepOutcome out = step_with_sample(node, rig, k);
+    if (out.keepalive) keepalive_at.push_back(k);
+    if (out.status_frame) status_at.push_back(k);
+    if (out.event) command_at.push_back(k);
+    EXPECT_EQ(out.frames_sent, out.actuator_frames + (out.status_frame ? 1 : 0)) << k;
+    EXPECT_EQ(node.sent_count(), static_cast<std::size_t>(out.frames_sent)) << k;
+    (void)rig.drain();
+  }
+  EXPECT_EQ(command_at, (std::vector<std::uint64_t>{0}));
+  EXPECT_EQ(keepalive_at, (std::vector<std::uint64_t>{10, 20, 30, 40, 50, 60, 70, 80, 90}));
+  EXPECT_EQ(status_at, (std::vector<std::uint64_t>{0, 25, 50, 75}));
+}
+
+// A sample stamped at k0 is fresh while k - k0 <= sensor_timeout_steps (3): steps 13 uses the sample of 10,
+// 14 does not.
+TEST(ControlNodeSchedule, StaleSampleBoundary) {
+  Rig rig;
+  NodeConfig nc;
+  nc.sensor_timeout_steps = 3;
+  nc.failsafe_steps = 1000;
+  ControlNode<double> node(core::ControllerConfig{}, nc, *rig.fw);
+  rig.send_sample(0.01);
+  ASSERT_TRUE(node.poll_bus());
+  node.stamp_sample(10);
+  EXPECT_EQ(node.step(10).status, Status::ok);
+  EXPECT_EQ(node.step(13).status, Status::ok);
+  const StepOutcome stale = node.step(14);
+  EXPECT_EQ(stale.status, Status::sample_stale);
+  EXPECT_EQ(stale.mode, Mode::degraded);
+  EXPECT_EQ(stale.actuator_frames, 0);
+  EXPECT_EQ(node.counters().stale_steps, 1u);
+  EXPECT_EQ(node.counters().held_steps, 0u) << "a stale step never reaches the controller";
+  EXPECT_EQ(node.counters().degraded_steps, 1u);
+}
+
+// The whole mode machine with sensor_timeout_steps = 3, failsafe_steps = 10, keepalive_steps = 5,
+// status_steps = 10 and samples at k = 0..4 only, then again at k = 41:
+//   k 0..7    normal (k 5..7 still use the sample of k = 4: 7 - 4 = 3 <= 3); event at 0, keepalive at 5
+//   k 8..16   degraded (stale; bad_for = k - 7 < 10); keepalives at 10 and 15 (5 steps after the last)
+//   k 17      failsafe (bad_for = 10): the safe command, once, not flagged keepalive
+//   k 18..40  failsafe: no command, no keepalive; status frames continue (k = 20, 30, 40)
+//   k 41      fresh sample: the controller restarts (event), normal again
+TEST(ControlNodeModes, NormalDegradedFailsafeAndRecovery) {
+  Rig rig;
+  NodeConfig nc;
+  nc.sensor_timeout_steps = 3;
+  nc.failsafe_steps = 10;
+  nc.keepalive_steps = 5;
+  nc.status_steps = 10;
+  nc.safe_command_rad = {0.1, -0.2, 0.3, -0.05, 0.0};
+  const core::ControllerConfig cfg = quiet_trigger();
+  ControlNode<double> node(cfg, nc, *rig.fw);
+  std::array<can::SequenceCheck, 5> actuator_seq{};
+  can::SequenceCheck status_seq;
+  std::vector<std::uint64_t> keepalive_at, command_at, status_at;
+  std::vector<Mode> modes;
+  for (std::uint64_t k = 0; k <= 41; ++k) {
+    StepOutcome out;
+    if (k <= 4 || k == 41) {
+      out = step_with_sample(node, rig, k);
+    } else {
+      out = node.step(k);
+    }
+    modes.push_back(out.mode);
+    if (k == 17) {
+      EXPECT_EQ(out.status, Status::failsafe);
+      EXPECT_FALSE(out.event);
+      EXPECT_FALSE(out.keepalive);
+      EXPECT_EQ(out.actuator_frames, 5);
+    }
+    if (k == 41) {
+      EXPECT_EQ(out.status, Status::ok);
+      EXPECT_TRUE(out.event) << "recovery restarts the controller: its first step is an event";
+    }
+    for (const hal::CanFrame& f : rig.drain()) {
+      std::uint8_t c = 0;
+      can::ActuatorCommand cmd;
+      can::FirmwareStatus st;
+      if (can::decode(f, cmd, c) == Status::ok) {
+        EXPECT_EQ(actuator_seq[cmd.index].check(c), Status::ok) << "strict +1 per ID across modes, k=" << k;
+        actuator_seq[cmd.index].commit(c);
+        if (cmd.index == 0) (cmd.keepalive ? keepalive_at : command_at).push_back(k);
+        if (k == 17) {
+          EXPECT_NEAR(cmd.deflection_rad, nc.safe_command_rad[cmd.index], 0.5e-3) << int{cmd.index};
+        }
+      } else if (can::decode(f, st, c) == Status::ok) {
+        EXPECT_EQ(status_seq.check(c), Status::ok);
+        status_seq.commit(c);
+        status_at.push_back(k);
+      } else {
+        ADD_FAILURE() << "undecodable frame " << f.id;
+      }
+    }
+  }
+  for (std::uint64_t k = 0; k <= 41; ++k) {
+    const Mode want = k <= 7 ? Mode::normal : k <= 16 ? Mode::degraded : k <= 40 ? Mode::failsafe : Mode::normal;
+    EXPECT_EQ(modes[k], want) << "k=" << k;
+  }
+  EXPECT_EQ(command_at, (std::vector<std::uint64_t>{0, 17, 41}));
+  EXPECT_EQ(keepalive_at, (std::vector<std::uint64_t>{5, 10, 15}));
+  EXPECT_EQ(status_at, (std::vector<std::uint64_t>{0, 10, 20, 30, 40}));
+  const NodeCounters& n = node.counters();
+  EXPECT_EQ(n.steps, 42u);
+  EXPECT_EQ(n.samples, 6u);          // k 0..4 and 41
+  EXPECT_EQ(n.stale_steps, 33u);     // k 8..40
+  EXPECT_EQ(n.degraded_steps, 9u);   // k 8..16
+  EXPECT_EQ(n.failsafe_steps, 24u);  // k 17..40
+  EXPECT_EQ(n.failsafe_entries, 1u);
+  EXPECT_EQ(n.recoveries, 1u);
+  EXPECT_EQ(n.events, 2u);             // k 0 and 41
+  EXPECT_EQ(n.actuator_frames, 15u);   // 5 at k 0, 5 safe at 17, 5 at 41
+  EXPECT_EQ(n.keepalive_frames, 15u);  // 5 at each of 5, 10, 15
+  EXPECT_EQ(n.status_frames, 5u);
+  EXPECT_EQ(n.held_steps, 0u);
+  EXPECT_EQ(n.tx_failures, 0u);
+
+  // The recovered step is exactly a fresh controller's first step on that sample (observer, trigger and held
+  // command restarted): the sample as the codec delivers it (phi = 10 LSB of 1e-4 rad) at t = 41 ms.
+  core::Controller<double> fresh(cfg);
+  core::Measurement<double> m;
+  m.euler_rad = core::Vec3<double>(10 * can::kAttitudeLsbRad, 0.0, 0.0);
+  const core::StepResult<double> want =
+      fresh.step(m, core::ReferenceGenerator<double>(core::ReferenceConfig{}).at(0.041));
+  EXPECT_EQ(node.last_result().u_rad, want.u_rad);
+  EXPECT_EQ(node.last_result().tau, want.tau);
+  EXPECT_EQ(node.last_result().z2, core::Vec3<double>::Zero());
+}
+
+// Never a valid sample: bad_for = k + 1, so failsafe engages at k = failsafe_steps - 1 = 9 with the safe
+// command; before it there is nothing to keep alive (no command was ever sent).
+TEST(ControlNodeModes, NoSampleSinceStartUpReachesFailsafe) {
+  Rig rig;
+  NodeConfig nc;
+  nc.failsafe_steps = 10;
+  nc.keepalive_steps = 2;
+  nc.status_steps = 0;  // no status frames
+  nc.safe_command_rad = {0.0, 0.01, 0.02, 0.03, 0.04};
+  ControlNode<double> node(core::ControllerConfig{}, nc, *rig.fw);
+  for (std::uint64_t k = 0; k < 20; ++k) {
+    const StepOutcome out = node.step(k);
+    EXPECT_EQ(out.mode, k < 9 ? Mode::degraded : Mode::failsafe) << k;
+    EXPECT_EQ(out.actuator_frames, k == 9 ? 5 : 0) << k;
+    EXPECT_EQ(out.status, k == 9 ? Status::failsafe : Status::sample_stale) << k;
+  }
+  const std::vector<hal::CanFrame> frames = rig.drain();
+  ASSERT_EQ(frames.size(), 5u);
+  for (const hal::CanFrame& f : frames) {
+    can::ActuatorCommand cmd;
+    std::uint8_t c = 9;
+    ASSERT_EQ(can::decode(f, cmd, c), Status::ok);
+    EXPECT_EQ(c, 0) << "the first frame of each ID";
+    EXPECT_FALSE(cmd.keepalive);
+    EXPECT_NEAR(cmd.deflection_rad, nc.safe_command_rad[cmd.index], 0.5e-3);
+  }
+  EXPECT_EQ(node.counters().failsafe_entries, 1u);
+  EXPECT_EQ(node.counters().degraded_steps, 9u);
+  EXPECT_EQ(node.counters().failsafe_steps, 11u);
+}
+
+// Bus-off: every send fails, is counted once per frame, and advances no alive counter, so the first frames
+// that do leave afterwards carry counter 0 and a receiver accepts them. The held command is the one the
+// controller produced (not re-sent in-step): the next keepalive (k = 10, keepalive_steps = 10 after the
+// initial command step 0) carries it.
+TEST(ControlNodeBus, BusOffCountsFailuresAndKeepsTheSequence) {
+  Rig rig;
+  NodeConfig nc;
+  nc.keepalive_steps = 10;
+  nc.status_steps = 1;
+  ControlNode<double> node(quiet_trigger(), nc, *rig.fw);
+  rig.fw->set_bus_off(true);
+  const StepOutcome first = step_with_sample(node, rig, 0, 0.01);
+  EXPECT_TRUE(first.event);
+  EXPECT_EQ(first.actuator_frames, 0);
+  EXPECT_EQ(first.frames_sent, 0);
+  EXPECT_FALSE(first.status_frame);
+  EXPECT_EQ(first.tx_failures, 6) << "five commands and the status frame";
+  EXPECT_EQ(node.sent_count(), 0u);
+  EXPECT_EQ(node.counters().tx_failures, 6u);
+  EXPECT_EQ(node.counters().actuator_frames, 0u);
+  EXPECT_EQ(node.counters().status_frames, 0u);
+  EXPECT_EQ(node.counters().events, 1u) << "the controller's event happened; the bus lost it";
+  EXPECT_TRUE(rig.drain().empty());
+  const core::Vec5<double> u = node.last_result().u_rad;
+  for (std::uint64_t k = 1; k < 5; ++k) {
+    const StepOutcome out = step_with_sample(node, rig, k, 0.01);
+    EXPECT_EQ(out.tx_failures, 1) << "status only, k=" << k;
+  }
+  rig.fw->set_bus_off(false);
+  std::array<can::SequenceCheck, 5> seq{};
+  for (std::uint64_t k = 5; k <= 10; ++k) {
+    const StepOutcome out = step_with_sample(node, rig, k, 0.01);
+    EXPECT_EQ(out.tx_failures, 0) << k;
+    EXPECT_EQ(out.keepalive, k == 10) << k;
+    for (const hal::CanFrame& f : rig.drain()) {
+      can::ActuatorCommand cmd;
+      std::uint8_t c = 0;
+      if (can::decode(f, cmd, c) != Status::ok) continue;
+      EXPECT_EQ(k, 10u);
+      EXPECT_EQ(c, 0) << "no counter advanced while bus-off";
+      EXPECT_EQ(seq[cmd.index].check(c), Status::ok);
+      EXPECT_NEAR(cmd.deflection_rad, u(cmd.index), 0.5e-3) << int{cmd.index};
+    }
+  }
+  EXPECT_EQ(node.counters().tx_failures, 10u);  // 6 at k = 0, one status frame at each of k = 1..4
+  EXPECT_EQ(node.counters().keepalive_frames, 5u);
+}
+
+// A transmit deadline already past (medium clock 5000 us, deadline 4999) drops every frame of the step:
+// counted by the node (tx_failures) and by the bus (tx_deadline_missed). A deadline equal to the clock is
+// still in time (the bus drops only when now > deadline).
+TEST(ControlNodeBus, FramesPastTheirDeadlineAreDroppedNotSentLate) {
+  Rig rig;
+  NodeConfig nc;
+  nc.status_steps = 1;
+  ControlNode<double> node(core::ControllerConfig{}, nc, *rig.fw);
+  rig.medium.set_time_us(5000);
+  rig.send_sample(0.02);
+  ASSERT_TRUE(node.poll_bus());
+  node.stamp_sample(0);
+  const StepOutcome late = node.step(0, 4999);
+  EXPECT_TRUE(late.event);
+  EXPECT_EQ(late.frames_sent, 0);
+  EXPECT_EQ(late.tx_failures, 6);
+  EXPECT_EQ(rig.fw->counters().tx_deadline_missed, 6u);
+  EXPECT_TRUE(rig.drain().empty());
+  rig.send_sample(0.1);  // a large change: an event again
+  ASSERT_TRUE(node.poll_bus());
+  node.stamp_sample(1);
+  const StepOutcome in_time = node.step(1, 5000);
+  EXPECT_TRUE(in_time.event);
+  EXPECT_EQ(in_time.frames_sent, 6);
+  EXPECT_EQ(in_time.tx_failures, 0);
+  EXPECT_EQ(rig.drain().size(), 6u);
+  EXPECT_EQ(rig.fw->counters().tx_deadline_missed, 6u);
+}
+
+// FC_STATUS byte by byte against frames encoded by hand (layout of protocol.hpp: byte 0 CRC, byte 1 alive
+// counter | flags << 4, byte 2 status, byte 3 mode, bytes 4-5 events LE, bytes 6-7 rejected frames LE).
+// Trigger disabled (every step an event) and status_steps = 100, samples every step, two malformed frames
+// before the first step: the status frames at k = 0, 100, 200, 300 carry counters 0..3, events 1, 101, 201,
+// 301 (0x012D), 2 rejected frames, status ok, mode 0x00 (normal << 3, trigger disabled, not stale, not held).
+TEST(ControlNodeStatus, StatusFrameMatchesAHandEncodedFrame) {
+  Rig rig;
+  core::ControllerConfig cfg{};
+  cfg.trigger_enabled = false;
+  NodeConfig nc;
+  nc.status_steps = 100;
+  ControlNode<double> node(cfg, nc, *rig.fw);
+  hal::CanFrame junk;
+  junk.id = 0x321;  // unknown_id
+  junk.len = 2;
+  ASSERT_EQ(rig.sim->send(junk), Status::ok);
+  junk.id = can::kSensorRatesId;  // wrong length
+  ASSERT_EQ(rig.sim->send(junk), Status::ok);
+  std::vector<hal::CanFrame> status_frames;
+  for (std::uint64_t k = 0; k <= 300; ++k) {
+    (void)step_with_sample(node, rig, k);
+    for (const hal::CanFrame& f : rig.drain()) {
+      if (f.id == can::kFirmwareStatusId) status_frames.push_back(f);
+    }
+  }
+  ASSERT_EQ(status_frames.size(), 4u);
+  const std::uint16_t events[4] = {1, 101, 201, 301};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::vector<std::uint8_t> body{static_cast<std::uint8_t>(i),  // counter i, no flags
+                                         0x00,                          // Status::ok
+                                         0x00,                          // mode
+                                         static_cast<std::uint8_t>(events[i] & 0xFF),
+                                         static_cast<std::uint8_t>(events[i] >> 8),
+                                         0x02,
+                                         0x00};
+    const hal::CanFrame& f = status_frames[i];
+    EXPECT_EQ(f.id, 0x1F0u);
+    EXPECT_EQ(f.len, 8);
+    EXPECT_FALSE(f.extended);
+    EXPECT_EQ(f.data[0], frame_crc_bitwise(0x1F0, body)) << "frame " << i;
+    for (std::size_t b = 0; b < 7; ++b) EXPECT_EQ(f.data[b + 1], body[b]) << "frame " << i << " byte " << b + 1;
+  }
+  // The last one in full, as constants: 301 = 0x012D; CRC-8 over F0 01 03 00 00 2D 01 02 00 = 0x7C (the same
+  // bit-serial register, evaluated by hand in a separate script).
+  const std::uint8_t last[8] = {0x7C, 0x03, 0x00, 0x00, 0x2D, 0x01, 0x02, 0x00};
+  for (std::size_t b = 0; b < 8; ++b) EXPECT_EQ(status_frames[3].data[b], last[b]) << "byte " << b;
+}
+
+// The mode byte through the mode machine (trigger enabled, bit 0 set): normal 0x01; degraded and stale
+// (1 << 3) | 0x01 | 0x02 (stale) | 0x04 (held) = 0x0F; failsafe engaged (2 << 3) | 0x01 | 0x04 = 0x15 with
+// status byte 7 (failsafe); failsafe and stale afterwards 0x17 with status byte 6 (sample_stale).
+TEST(ControlNodeStatus, ModeByteThroughTheModeMachine) {
+  Rig rig;
+  NodeConfig nc;
+  nc.sensor_timeout_steps = 0;  // a sample is fresh only in the step it was stamped for
+  nc.failsafe_steps = 3;
+  nc.status_steps = 1;
+  ControlNode<double> node(quiet_trigger(), nc, *rig.fw);
+  struct Want {
+    std::uint8_t status, mode;
+  };
+  // k 0: fresh sample, normal. k 1, 2: stale, degraded (bad_for 1, 2). k 3: bad_for = 3 -> failsafe.
+  // k 4: failsafe, stale.
+  const Want want[5] = {{0, 0x01}, {6, 0x0F}, {6, 0x0F}, {7, 0x15}, {6, 0x17}};
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    if (k == 0) {
+      (void)step_with_sample(node, rig, 0);
+    } else {
+      (void)node.step(k);
+    }
+    int seen = 0;
+    for (const hal::CanFrame& f : rig.drain()) {
+      if (f.id != can::kFirmwareStatusId) continue;
+      ++seen;
+      const std::vector<std::uint8_t> body{static_cast<std::uint8_t>(k), want[k].status, want[k].mode, 1, 0, 0, 0};
+      EXPECT_EQ(f.data[0], frame_crc_bitwise(0x1F0, body)) << k;
+      for (std::size_t b = 0; b < 7; ++b) EXPECT_EQ(f.data[b + 1], body[b]) << "k=" << k << " byte " << b + 1;
+    }
+    EXPECT_EQ(seen, 1) << k;
+  }
+}
+
+// Reference table: rows linear in t (phi = 0.1 t, theta = 0.05, psi = -0.02 - 0.2 t at t = 0, 10, 20, 30 ms).
+// Catmull-Rom slopes of linear data are the line's slope, so the Hermite interpolation is the line itself at
+// every t in between, and the last row holds after t = 30 ms. The node evaluates the table at t = k dt.
+TEST(ControlNodeReference, FollowsAReferenceTable) {
+  Rig rig;
+  ControlNode<double> node(core::ControllerConfig{}, NodeConfig{}, *rig.fw);
+  const core::ReferenceRow rows[4] = {{0.00, {0.000, 0.05, -0.020}},
+                                      {0.01, {0.001, 0.05, -0.022}},
+                                      {0.02, {0.002, 0.05, -0.024}},
+                                      {0.03, {0.003, 0.05, -0.026}}};
+  node.set_reference_table(rows, 4);
+  for (std::uint64_t k = 0; k <= 40; ++k) {
+    (void)step_with_sample(node, rig, k, 0.0);
+    (void)rig.drain();
+    const double t = std::min(static_cast<double>(k) * 1e-3, 0.03);
+    const core::StepResult<double>& r = node.last_result();
+    ASSERT_EQ(r.status, Status::ok) << k;
+    EXPECT_NEAR(r.x1r_rad(0), 0.1 * t, 1e-15) << k;
+    EXPECT_NEAR(r.x1r_rad(1), 0.05, 1e-15) << k;
+    EXPECT_NEAR(r.x1r_rad(2), -0.02 - 0.2 * t, 1e-15) << k;
+    EXPECT_NEAR(r.e1_rad(0), -0.1 * t, 1e-15) << "e1 = X1 - X1r with phi = 0, k=" << k;
+  }
+}
+
+}  // namespace
+}  // namespace svfc::app

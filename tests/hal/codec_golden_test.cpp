@@ -1,0 +1,260 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The codec and the in-process bus against frames and rules written out by hand: golden encoded frames (every
+// byte, the CRC-8 SAE J1850 recomputed here as a bit-serial register), the FC_STATUS decoder's refusal of
+// every byte that is no svfc::Status, the strict +1 alive counter for every pair of counters, the in-process
+// receive queue's overflow accounting, and the acceptance filters.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "svfc/hal/can/protocol.hpp"
+#include "svfc/hal/inprocess_bus.hpp"
+
+namespace svfc::hal::can {
+namespace {
+
+/// CRC-8 SAE J1850, bit-serial (poly 0x1D, init 0xFF, MSB first, final XOR 0xFF), independent of crc8.hpp.
+std::uint8_t crc8_bitwise(const std::vector<std::uint8_t>& bytes) {
+  unsigned reg = 0xFF;
+  for (std::uint8_t byte : bytes) {
+    for (int bit = 7; bit >= 0; --bit) {
+      const unsigned feedback = ((reg >> 7) & 1U) ^ ((byte >> bit) & 1U);
+      reg = (reg << 1) & 0xFFU;
+      if (feedback != 0) reg ^= 0x1DU;
+    }
+  }
+  return static_cast<std::uint8_t>(reg ^ 0xFFU);
+}
+
+/// Check a frame against its hand-written bytes 1..n; byte 0 must be the CRC over the data ID and those bytes,
+/// and equal `crc_by_hand` (the same register evaluated in a separate script, written next to each case).
+void expect_frame(const CanFrame& f, std::uint32_t id, const std::vector<std::uint8_t>& body,
+                  std::uint8_t crc_by_hand) {
+  EXPECT_EQ(f.id, id);
+  ASSERT_EQ(static_cast<std::size_t>(f.len), body.size() + 1);
+  EXPECT_FALSE(f.extended);
+  EXPECT_FALSE(f.rtr);
+  EXPECT_FALSE(f.fd);
+  std::vector<std::uint8_t> msg{static_cast<std::uint8_t>(id & 0xFF), static_cast<std::uint8_t>(id >> 8)};
+  msg.insert(msg.end(), body.begin(), body.end());
+  EXPECT_EQ(crc8_bitwise(msg), crc_by_hand) << "the hand constant itself";
+  EXPECT_EQ(f.data[0], crc_by_hand) << "CRC byte";
+  for (std::size_t i = 0; i < body.size(); ++i) EXPECT_EQ(f.data[i + 1], body[i]) << "byte " << i + 1;
+  for (std::size_t i = f.len; i < f.data.size(); ++i) EXPECT_EQ(f.data[i], 0) << "beyond the payload " << i;
+}
+
+TEST(CodecGolden, ActuatorCommands) {
+  CanFrame f;
+  // Fin 3 (ID 0x0A0 + 3), 0.25 rad = 250 LSB of 1 mrad = 0x00FA, counter 7, no flags:
+  // CRC over A3 00 | 07 FA 00 = 0xE6.
+  ASSERT_EQ(encode(ActuatorCommand{3, 0.25, false}, 7, f), Status::ok);
+  expect_frame(f, 0x0A3, {0x07, 0xFA, 0x00}, 0xE6);
+  // Cavitator keepalive, -1.5 rad = -1500 = 0xFA24 (two's complement), counter 15 | keepalive flag (bit 4):
+  // byte 1 = 0x1F; CRC over A0 00 | 1F 24 FA = 0x99.
+  ASSERT_EQ(encode(ActuatorCommand{0, -1.5, true}, 15, f), Status::ok);
+  expect_frame(f, 0x0A0, {0x1F, 0x24, 0xFA}, 0x99);
+  // The counter is taken modulo 16 (low nibble): 23 -> 7, same frame as the first.
+  ASSERT_EQ(encode(ActuatorCommand{3, 0.25, false}, 23, f), Status::ok);
+  expect_frame(f, 0x0A3, {0x07, 0xFA, 0x00}, 0xE6);
+}
+
+TEST(CodecGolden, SensorFrames) {
+  CanFrame f;
+  // Attitude 0.1, -0.2, 3.0 rad at 0.1 mrad: 1000 = 0x03E8, -2000 = 0xF830, 30000 = 0x7530; counter 9.
+  // CRC over 10 01 | 09 E8 03 30 F8 30 75 = 0xC4.
+  ASSERT_EQ(encode(SensorAttitude{0.1, -0.2, 3.0, false}, 9, f), Status::ok);
+  expect_frame(f, 0x110, {0x09, 0xE8, 0x03, 0x30, 0xF8, 0x30, 0x75}, 0xC4);
+  // Rates 40 (saturates at 32767 = 0x7FFF, flag bit 4), -32.767 (-32767 = 0x8001), 0.5 (500 = 0x01F4) rad/s,
+  // counter 4: byte 1 = 0x14; CRC over 11 01 | 14 FF 7F 01 80 F4 01 = 0xC2.
+  ASSERT_EQ(encode(SensorRates{40.0, -32.767, 0.5, false}, 4, f), Status::ok);
+  expect_frame(f, 0x111, {0x14, 0xFF, 0x7F, 0x01, 0x80, 0xF4, 0x01}, 0xC2);
+  // Velocity 1.23, -4.56 m/s at 1 cm/s: 123 = 0x007B, -456 = 0xFE38; sample sequence 0xBEEF (LE); counter 2.
+  // CRC over 12 01 | 02 7B 00 38 FE EF BE = 0xAC.
+  ASSERT_EQ(encode(SensorVelocity{1.23, -4.56, 0xBEEF, false}, 2, f), Status::ok);
+  expect_frame(f, 0x112, {0x02, 0x7B, 0x00, 0x38, 0xFE, 0xEF, 0xBE}, 0xAC);
+}
+
+TEST(CodecGolden, FirmwareStatus) {
+  CanFrame f;
+  // Status failsafe (7), mode 0x15, events 0x1234, rejected 0xABCD (both LE), counter 5.
+  // CRC over F0 01 | 05 07 15 34 12 CD AB = 0x0F.
+  ASSERT_EQ(encode(FirmwareStatus{Status::failsafe, 0x15, 0x1234, 0xABCD}, 5, f), Status::ok);
+  expect_frame(f, 0x1F0, {0x05, 0x07, 0x15, 0x34, 0x12, 0xCD, 0xAB}, 0x0F);
+  FirmwareStatus back;
+  std::uint8_t c = 0;
+  ASSERT_EQ(decode(f, back, c), Status::ok);
+  EXPECT_EQ(back.last_status, Status::failsafe);
+  EXPECT_EQ(back.mode, 0x15);
+  EXPECT_EQ(back.events, 0x1234);
+  EXPECT_EQ(back.rx_rejected, 0xABCD);
+  EXPECT_EQ(c, 5);
+}
+
+// Every byte value in FC_STATUS.Status: accepted exactly for the numbers svfc::Status defines (status.hpp's
+// table, written out here: 0-7, 16-20, 22-29, 32-40; 21 is retired), refused as out_of_range otherwise, with
+// the output untouched.
+TEST(CodecGolden, StatusDecoderRefusesUnknownStatusBytes) {
+  const auto known = [](int v) {
+    return v <= 7 || (v >= 16 && v <= 20) || (v >= 22 && v <= 29) || (v >= 32 && v <= 40);
+  };
+  int accepted = 0;
+  for (int v = 0; v < 256; ++v) {
+    CanFrame f;
+    ASSERT_EQ(encode(FirmwareStatus{Status::ok, 0, 0, 0}, 1, f), Status::ok);
+    f.data[2] = static_cast<std::uint8_t>(v);
+    f.data[0] = crc8_bitwise({0xF0, 0x01, f.data[1], f.data[2], f.data[3], f.data[4], f.data[5], f.data[6], f.data[7]});
+    FirmwareStatus m{Status::bad_mac, 0x77, 7, 7};
+    std::uint8_t c = 99;
+    const Status s = decode(f, m, c);
+    if (known(v)) {
+      ++accepted;
+      EXPECT_EQ(s, Status::ok) << v;
+      EXPECT_EQ(static_cast<int>(m.last_status), v);
+    } else {
+      EXPECT_EQ(s, Status::out_of_range) << v;
+      EXPECT_EQ(m.last_status, Status::bad_mac) << "untouched";
+      EXPECT_EQ(m.mode, 0x77);
+      EXPECT_EQ(c, 99);
+    }
+  }
+  EXPECT_EQ(accepted, 30);  // 8 + 5 + 8 + 9
+}
+
+// Strict +1: after a committed counter `last`, a first look at `c` is accepted exactly when
+// c = last + 1 (mod 16), for all 256 pairs.
+TEST(SequenceCheckStrict, OnlyTheNextCounterIsAcceptedForEveryPair) {
+  for (int last = 0; last < 16; ++last) {
+    for (int c = 0; c < 16; ++c) {
+      SequenceCheck s;
+      ASSERT_EQ(s.check(static_cast<std::uint8_t>(last)), Status::ok);
+      s.commit(static_cast<std::uint8_t>(last));
+      EXPECT_EQ(s.check(static_cast<std::uint8_t>(c)), c == (last + 1) % 16 ? Status::ok : Status::bad_counter)
+          << "last " << last << " counter " << c;
+    }
+  }
+}
+
+// Resynchronisation needs kResyncFrames (2) consecutive frames of the new sequence: after last = 5, a jump to
+// j is refused, then j + 1 is accepted (resync) but j + 2 (a second jump) is not.
+TEST(SequenceCheckStrict, ResyncOnlyOnTwoConsecutiveFrames) {
+  for (int j = 7; j < 20; ++j) {  // jj = 7..15, 0..3: neither the old counter 5 nor its successor 6, nor j + 1 = 5
+    const auto jj = static_cast<std::uint8_t>(j % 16);
+    SequenceCheck a, b;
+    for (SequenceCheck* s : {&a, &b}) {
+      ASSERT_EQ(s->check(5), Status::ok);
+      s->commit(5);
+      EXPECT_EQ(s->check(jj), Status::bad_counter) << j;
+    }
+    EXPECT_EQ(a.check(static_cast<std::uint8_t>((j + 1) % 16)), Status::ok) << j;
+    a.commit(static_cast<std::uint8_t>((j + 1) % 16));
+    EXPECT_EQ(a.resyncs(), 1u);
+    EXPECT_EQ(b.check(static_cast<std::uint8_t>((j + 2) % 16)), Status::bad_counter) << j;
+  }
+}
+
+CanFrame numbered(std::uint32_t id, std::uint16_t n) {
+  CanFrame f;
+  f.id = id;
+  f.len = 2;
+  f.data[0] = static_cast<std::uint8_t>(n & 0xFF);
+  f.data[1] = static_cast<std::uint8_t>(n >> 8);
+  return f;
+}
+
+// The receive queue holds kInProcessQueueDepth (512) frames: 515 sent without reading lose the last three,
+// counted in rx_overflow; the 512 kept come out oldest first, then the queue accepts again.
+TEST(InProcessBusQueue, OverflowDropsTheNewestAndCountsThem) {
+  InProcessMedium m;
+  InProcessBus* tx = m.attach();
+  InProcessBus* rx = m.attach();
+  for (std::uint16_t n = 0; n < 515; ++n) ASSERT_EQ(tx->send(numbered(0x100, n)), Status::ok) << n;
+  EXPECT_EQ(rx->pending(), 512u);
+  EXPECT_EQ(rx->counters().rx_overflow, 3u);
+  EXPECT_EQ(tx->counters().tx_frames, 515u) << "the sender does not see the receiver's overflow";
+  for (std::uint16_t n = 0; n < 512; ++n) {
+    CanFrame f;
+    ASSERT_EQ(rx->receive(f), Status::ok);
+    ASSERT_EQ(f.data[0] | (f.data[1] << 8), n) << "FIFO";
+  }
+  CanFrame f;
+  EXPECT_EQ(rx->receive(f), Status::would_block);
+  EXPECT_EQ(rx->counters().rx_frames, 512u);
+  ASSERT_EQ(tx->send(numbered(0x100, 999)), Status::ok);
+  ASSERT_EQ(rx->receive(f), Status::ok);
+  EXPECT_EQ(f.data[0] | (f.data[1] << 8), 999);
+  EXPECT_EQ(rx->counters().rx_overflow, 3u);
+}
+
+// passes_filters: (id & mask) == (filter.id & mask) and the same format; any filter of the list; none = all.
+TEST(Filters, PassesFiltersByMaskAndFormat) {
+  CanFrame base;
+  base.id = 0x112;
+  CanFrame ext = base;
+  ext.extended = true;
+  // 0x110 with mask 0x7FC matches 0x110..0x113 (the low two bits are free).
+  const CanFilter sensors{0x110, 0x7FC, false};
+  EXPECT_TRUE(passes_filters(base, &sensors, 1));
+  EXPECT_FALSE(passes_filters(ext, &sensors, 1)) << "an extended frame never passes a base-format filter";
+  base.id = 0x114;
+  EXPECT_FALSE(passes_filters(base, &sensors, 1));
+  base.id = 0x10F;
+  EXPECT_FALSE(passes_filters(base, &sensors, 1));
+  EXPECT_TRUE(passes_filters(base, nullptr, 0)) << "no filter: everything passes";
+  const CanFilter two[2] = {{0x0A0, 0x7FF, false}, {0x1F0, 0x7FF, false}};
+  base.id = 0x1F0;
+  EXPECT_TRUE(passes_filters(base, two, 2)) << "the second filter";
+  base.id = 0x0A1;
+  EXPECT_FALSE(passes_filters(base, two, 2)) << "exact mask: 0x0A1 is not 0x0A0";
+  // Mask 0: any ID of the right format.
+  const CanFilter any_ext{0, 0, true};
+  ext.id = 0x1ABCDEF;
+  EXPECT_TRUE(passes_filters(ext, &any_ext, 1));
+  base.id = 0x0A1;
+  EXPECT_FALSE(passes_filters(base, &any_ext, 1));
+}
+
+TEST(Filters, InProcessBusAppliesCountsAndResetsFilters) {
+  InProcessMedium m;
+  InProcessBus* tx = m.attach();
+  InProcessBus* rx = m.attach();
+  const CanFilter f[1] = {{0x110, 0x7FC, false}};
+  ASSERT_EQ(rx->set_filters(f, 1), Status::ok);
+  for (std::uint32_t id : {0x0A0u, 0x110u, 0x111u, 0x1F0u, 0x113u}) ASSERT_EQ(tx->send(numbered(id, 1)), Status::ok);
+  EXPECT_EQ(rx->pending(), 3u);  // 0x110, 0x111, 0x113
+  EXPECT_EQ(rx->counters().rx_filtered, 2u);
+  CanFrame out;
+  ASSERT_EQ(rx->receive(out), Status::ok);
+  EXPECT_EQ(out.id, 0x110u);
+  // Refusals leave the filters as they were.
+  const CanFilter many[kMaxFilters + 1] = {};
+  EXPECT_EQ(rx->set_filters(many, kMaxFilters + 1), Status::invalid_argument);
+  EXPECT_EQ(rx->set_filters(nullptr, 1), Status::invalid_argument);
+  ASSERT_EQ(tx->send(numbered(0x0A0, 2)), Status::ok);
+  EXPECT_EQ(rx->counters().rx_filtered, 3u);
+  EXPECT_EQ(rx->set_filters(many, kMaxFilters), Status::ok) << "kMaxFilters is allowed";
+  // n = 0: everything again.
+  ASSERT_EQ(rx->set_filters(nullptr, 0), Status::ok);
+  ASSERT_EQ(tx->send(numbered(0x0A0, 3)), Status::ok);
+  EXPECT_EQ(rx->pending(), 3u);
+  EXPECT_EQ(rx->counters().rx_filtered, 3u);
+  EXPECT_EQ(tx->counters().rx_filtered, 0u) << "filters are per endpoint";
+}
+
+TEST(InProcessBusQueue, DeadlinesAreJudgedByTheMediumClock) {
+  InProcessMedium m;
+  InProcessBus* tx = m.attach();
+  InProcessBus* rx = m.attach();
+  m.set_time_us(1000);
+  EXPECT_EQ(tx->send(numbered(0x100, 1), 999), Status::tx_deadline_missed);
+  EXPECT_EQ(tx->send(numbered(0x100, 2), 1000), Status::ok) << "a deadline equal to now is in time";
+  EXPECT_EQ(tx->send(numbered(0x100, 3), kNoDeadline), Status::ok);
+  EXPECT_EQ(tx->counters().tx_deadline_missed, 1u);
+  EXPECT_EQ(tx->counters().tx_frames, 2u);
+  EXPECT_EQ(rx->pending(), 2u);
+  CanFrame f;
+  ASSERT_EQ(rx->receive(f), Status::ok);
+  EXPECT_EQ(f.timestamp_us, 1000u) << "stamped with the medium clock";
+}
+
+}  // namespace
+}  // namespace svfc::hal::can
