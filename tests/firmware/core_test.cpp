@@ -39,7 +39,7 @@ TEST(Observer, ConvergesInFiniteTimeToAKnownDisturbance) {
     for (int j = 0; j < 10; ++j) e2 += (dt / 10) * (eta + f + d(t + j * dt / 10));
     if (t > 2.0) max_err_late = std::max(max_err_late, (obs.z2() - d(t + dt)).cwiseAbs().maxCoeff());
   }
-  EXPECT_LT(max_err_late, 0.05);
+  EXPECT_LT(max_err_late, 0.05);  // measured 0.0489 (x86-64): the Euler lag behind d's 4.5 rad/s^3 slope
   EXPECT_LT((obs.z1() - e2).norm(), 1e-3);
 }
 
@@ -59,8 +59,12 @@ TEST(SlidingMode, ErrorConvergesAndSReachesANeighbourhood) {
     e2 += dt * acc;
     s_late = out.s;
   }
-  EXPECT_LT(e1.cwiseAbs().maxCoeff(), 1e-4);
-  EXPECT_LT(s_late.cwiseAbs().maxCoeff(), 1e-2);
+  // Measured (x86-64, double) after 2 s: |e1| = 2.2e-21 (the sliding loop has converged to rounding noise;
+  // 1e-4 used to stand here, 1e17 times the measurement) and |S| = 5.1e-5 (the sgn(S) chattering of the
+  // sampled loop: each sign flip moves tau by 2 chi3). Bounds: |e1| < 1e-12, far above any platform's rounding
+  // and eight orders below the initial error; |S| < 1.5e-4, 3x the measured chattering.
+  EXPECT_LT(e1.cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT(s_late.cwiseAbs().maxCoeff(), 1.5e-4);
 }
 
 TEST(SlidingMode, NTermSwitchAndEventGain) {

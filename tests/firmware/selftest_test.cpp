@@ -13,10 +13,14 @@ TEST(BoardSelftest, ConvergesOnTheHostInFloat) {
   const SelftestResult r = run_selftest<float>();
   ASSERT_TRUE(r.finite);
   EXPECT_EQ(r.held_steps, 0u);
-  EXPECT_LT(r.rms_error_after_1s_rad[0], 1e-3f);
-  EXPECT_LT(r.rms_error_after_1s_rad[1], 1e-3f);
+  // Measured (x86-64, float): rms (2.85e-5, 1.11e-5, 2.60e-3) rad, 869 events in 2000 steps. Bounds about 3x
+  // over the measured errors (formerly 1e-3, 1e-3: 35x and 90x) and the events within +-20 % (the exact
+  // numbers are CommittedReferenceMatchesThisHostBuild's business).
+  EXPECT_LT(r.rms_error_after_1s_rad[0], 1e-4f);
+  EXPECT_LT(r.rms_error_after_1s_rad[1], 4e-5f);
   EXPECT_LT(r.rms_error_after_1s_rad[2], 5e-3f);
-  EXPECT_GT(r.events, 100u);
+  EXPECT_GT(r.events, 700u);
+  EXPECT_LT(r.events, 1040u);
   EXPECT_LT(r.events, kSelftestSteps);
 }
 

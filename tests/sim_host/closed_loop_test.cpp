@@ -2,6 +2,7 @@
 // The closed loop of the paper's scenarios, in one process.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -20,6 +21,12 @@ SimConfig config(const Scenario& sc, std::vector<std::pair<std::string, std::str
   return c;
 }
 
+// Bounds over the values measured on x86-64 (double, paper defaults), written next to each: per axis about 3x
+// the measured tracking error (the full plant's event sequence is chaotic in the plant step, so statistics
+// move between platforms, never by factors), and the trigger ratio within +-0.05 of the measured 0.391 (the
+// paper's 17.39 % is not reproduced: docs/reproduction.md). The former bounds (0.005 rad rms, 0.01 rad max,
+// ratio < 0.6, more than 10 events) were 40-90x the roll and pitch errors; "minimum inter-event time >= dt"
+// held by construction (one event per control step at most) and is gone.
 TEST(ClosedLoop, Paper41ConvergesWithTheTriggerWellBelowOne) {
   const Scenario& sc = find_scenario("paper-4.1");
   long rows = 0;
@@ -33,14 +40,16 @@ TEST(ClosedLoop, Paper41ConvergesWithTheTriggerWellBelowOne) {
   });
   EXPECT_EQ(s.steps, 10000);
   EXPECT_EQ(rows, 10000);
+  // Measured rms (5.50e-5, 1.30e-4, 2.05e-3), max (1.22e-4, 2.80e-4, 2.87e-3) rad. Bounds 3x, except the yaw
+  // rms, which keeps its former 0.005 (2.4x: yaw is the axis the tail alone steers, MODEL.md "delicate").
+  const double rms_bound[3] = {3 * 5.50e-5, 3 * 1.30e-4, 0.005}, max_bound[3] = {3 * 1.22e-4, 3 * 2.80e-4, 3 * 2.87e-3};
   for (int i = 0; i < 3; ++i) {
-    EXPECT_LT(s.rms_error_after_1s(i), 0.005) << "axis " << i;  // < 0.3 deg
-    EXPECT_LT(s.max_error_after_1s(i), 0.01) << "axis " << i;
+    EXPECT_LT(s.rms_error_after_1s(i), rms_bound[i]) << "axis " << i;
+    EXPECT_LT(s.max_error_after_1s(i), max_bound[i]) << "axis " << i;
   }
-  EXPECT_LT(s.trigger_ratio, 0.6);
-  EXPECT_GT(s.events, 10);
-  EXPECT_GE(min_gap, 1e-3 - 1e-12) << "no Zeno: at most one event per control step";
-  EXPECT_NEAR(s.inter_event_min_s, min_gap, 1e-12);
+  EXPECT_NEAR(s.trigger_ratio, 0.391, 0.05);  // measured 0.3912 (3912 events in 10000 steps)
+  EXPECT_EQ(s.events, std::lround(s.trigger_ratio * static_cast<double>(s.steps)));
+  EXPECT_NEAR(s.inter_event_min_s, min_gap, 1e-12) << "the summary's minimum gap is the records' own";
   EXPECT_TRUE(s.held_steps.empty());
 }
 
@@ -59,17 +68,23 @@ TEST(ClosedLoop, FloatTracksThePaperScenarioToo) {
   opt.scalar = Scalar::single;
   const RunSummary f = run_closed_loop(config(sc), sc, opt);
   const RunSummary d = run_closed_loop(config(sc), sc, {});
-  for (int i = 0; i < 3; ++i) EXPECT_LT(f.rms_error_after_1s(i), 0.005) << "axis " << i;
-  EXPECT_LT(f.trigger_ratio, 0.6);
-  EXPECT_NEAR(f.trigger_ratio, d.trigger_ratio, 0.05);
+  // Measured (x86-64): float rms (5.48e-5, 1.30e-4, 2.06e-3) rad, double (5.50e-5, 1.30e-4, 2.05e-3); trigger
+  // ratio 0.3904 against 0.3912. Bounds: each float error within 1.5x of the double's (float rounding moves the
+  // chaotic event sequence, not the accuracy), the ratios within 0.01 (12x the measured 0.0008).
+  for (int i = 0; i < 3; ++i) EXPECT_LT(f.rms_error_after_1s(i), 1.5 * d.rms_error_after_1s(i)) << "axis " << i;
+  EXPECT_NEAR(f.trigger_ratio, d.trigger_ratio, 0.01);
 }
 
 TEST(ClosedLoop, ObserverTracksTheDisturbanceInSection42) {
   // Attitude-only isolates the observer from the translational chaos; z2 must follow H Mf.
   const Scenario& sc = find_scenario("paper-4.2-case1");
   const RunSummary s = run_closed_loop(config(sc, {{"model.dynamics", "attitude-only"}}), sc, {});
-  for (int i = 0; i < 3; ++i) EXPECT_LT(s.observer_rms_error_after_1s(i), 0.5) << "axis " << i;
-  for (int i = 0; i < 3; ++i) EXPECT_LT(s.rms_error_after_1s(i), 0.005) << "axis " << i;
+  // Measured (x86-64, attitude-only is bit-stable): observer rms error |z2 - H Mf| = (6.94e-3, 3.21e-2,
+  // 4.32e-3) rad/s^2 against disturbance amplitudes (2, 3, 5); tracking rms (3.45e-6, 2.76e-6, 2.78e-6) rad.
+  // Bounds 3x over the measured values (formerly 0.5 and 0.005: up to 116x and 1800x).
+  const double obs_measured[3] = {6.94e-3, 3.21e-2, 4.32e-3}, rms_measured[3] = {3.45e-6, 2.76e-6, 2.78e-6};
+  for (int i = 0; i < 3; ++i) EXPECT_LT(s.observer_rms_error_after_1s(i), 3 * obs_measured[i]) << "axis " << i;
+  for (int i = 0; i < 3; ++i) EXPECT_LT(s.rms_error_after_1s(i), 3 * rms_measured[i]) << "axis " << i;
 }
 
 TEST(ClosedLoop, AsPrintedInertiaDivergesLoudly) {
