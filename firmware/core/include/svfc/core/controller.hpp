@@ -201,6 +201,7 @@ template <typename T> class Controller {
     servo_.reset();
     governor_.reset();
     heave_.reset();
+    sent_once_ = false;  // no slew limit from a command that is forgotten (held_ is zero now)
     since_send_ = 0;
     sent_once_ = false;
     held_ = StepResult<T>{};
