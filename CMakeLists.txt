@@ -13,6 +13,7 @@ option(SVFC_BUILD_SIM "Build the host simulator sim_host/ (host builds only)" ON
 option(SVFC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SVFC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(SVFC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(SVFC_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ASan + UBSan; the fuzz preset)" OFF)
 
 include(cmake/warnings.cmake)
 if(SVFC_BUILD_TESTS)
@@ -56,6 +57,17 @@ if(SVFC_SANITIZE)
   # GCC 12 reports false maybe-uninitialized errors inside libstdc++ (std::regex, std::function) when the
   # sanitizers instrument it; the plain presets keep the warning.
   add_compile_options(-Wno-maybe-uninitialized)
+endif()
+if(SVFC_FUZZ)
+  # libFuzzer comes with clang. Every translation unit gets the fuzzer's coverage instrumentation and
+  # ASan + UBSan (no recovery: any report is a finding); the fuzz targets link the fuzzer's main
+  # (tests/fuzz). vptr checks need RTTI, which the firmware and hal libraries are built without.
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SVFC_FUZZ needs clang (libFuzzer): use the fuzz preset")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
 # Dependencies point down: common <- hal <- firmware <- sim_host; tools, tests and benchmarks on top.

@@ -1,5 +1,10 @@
 # SPDX-License-Identifier: BSD-3-Clause
-# tests/: GoogleTest suites mirroring the source tree. Labels: unit, closed_loop, hil (needs vcan).
+# tests/: GoogleTest suites mirroring the source tree. Labels: unit, closed_loop, hil (needs vcan), fuzz.
+if(SVFC_FUZZ)
+  # The fuzz preset builds and runs the libFuzzer targets only (tests/fuzz).
+  add_subdirectory(fuzz)
+  return()
+endif()
 find_package(GTest CONFIG)
 if(NOT GTest_FOUND)
   # Cross builds: the sysroot has no GoogleTest package, so it is built for the target from the sources
@@ -71,3 +76,8 @@ add_dependencies(svfc_cli_tests svfc)
 # Dependencies point down: no include from a layer above (the link graph is checked at configure time).
 add_test(NAME layering_includes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh)
 set_tests_properties(layering_includes PROPERTIES LABELS unit)
+
+# The fuzz targets' harnesses replay their seed corpora once under this preset (the fuzz preset fuzzes them).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(fuzz)
+endif()

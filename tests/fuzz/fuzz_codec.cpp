@@ -1,0 +1,448 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Fuzz target: the CAN protocol codec (hal/can). The input is a sequence of operations:
+//   decode    an arbitrary frame (any ID, flags, length 0-255, payload, optionally a correct CRC) through all
+//             five decoders. Each status must be the one protocol.hpp documents, in its documented order
+//             (bad_format, unknown_id, bad_length, bad_crc, reserved_bits, value_not_available, out_of_range),
+//             with the CRC computed independently here (bitwise CRC-8 SAE J1850); a failed decode leaves the
+//             message and the counter untouched; at most one decoder accepts a frame; an accepted frame holds
+//             exactly the scaled raw values, and encoding them again gives the same frame back.
+//   encode    any message (values anywhere: NaN, infinities, huge, at the rounding edges; any index, counter
+//             and status byte): the status is the documented one, a failed encode writes nothing, and
+//             decode(encode(x)) is x's quantised value (round to nearest LSB; sensors saturate at +-32767
+//             LSB and say so), with the counter, the flags and a well-formed classic frame.
+//   sequence  alive-counter checks (SequenceCheck) over arbitrary counter streams, commits and resets: the
+//             first frame after a reset is accepted, a repeat never is, a +1 always is, a jump only after
+//             the frame before it started the new sequence (a single stray frame never resyncs), and
+//             resyncs() counts exactly the commits of such jumps.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "fuzz_support.hpp"
+#include "svfc/hal/can/protocol.hpp"
+
+namespace {
+
+namespace can = svfc::hal::can;
+using svfc::Status;
+using svfc::hal::CanFrame;
+
+std::string describe(const CanFrame& f) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "id=0x%X len=%u ext=%d rtr=%d fd=%d brs=%d esi=%d err=%d data=", f.id,
+                static_cast<unsigned>(f.len), f.extended, f.rtr, f.fd, f.brs, f.esi, f.error);
+  std::string s = buf;
+  const std::size_t n = f.len < svfc::hal::kFdMaxData ? f.len : svfc::hal::kFdMaxData;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::snprintf(buf, sizeof buf, "%02X", static_cast<unsigned>(f.data[i]));
+    s += buf;
+  }
+  return s;
+}
+
+std::string got(Status s, Status expected) {
+  return std::string("got ") + svfc::to_string(s) + ", expected " + svfc::to_string(expected);
+}
+
+/// CRC-8 SAE J1850 written out bit by bit from its definition (poly 0x1D, init 0xFF, final XOR 0xFF), over
+/// the data ID (CAN ID low byte, then high byte) and bytes 1..len-1 (len capped at the 64-byte payload).
+std::uint8_t reference_crc(const CanFrame& f) {
+  unsigned crc = 0xFF;
+  const auto feed = [&crc](unsigned byte) {
+    for (int bit = 7; bit >= 0; --bit) {
+      const unsigned in = (byte >> static_cast<unsigned>(bit)) & 1U;
+      const unsigned top = (crc >> 7U) & 1U;
+      crc = (crc << 1U) & 0xFFU;
+      if ((top ^ in) != 0U) crc ^= 0x1DU;
+    }
+  };
+  feed(f.id & 0xFFU);
+  feed((f.id >> 8U) & 0xFFU);
+  const std::size_t len = f.len < svfc::hal::kFdMaxData ? f.len : svfc::hal::kFdMaxData;
+  for (std::size_t i = 1; i < len; ++i) feed(f.data[i]);
+  return static_cast<std::uint8_t>(crc ^ 0xFFU);
+}
+
+/// The header checks every frame passes, in the documented order. bad_format: not a classic base data frame
+/// (an error frame, an extended ID, a remote request, CAN FD, or a classic frame with the FD-only BRS or ESI
+/// flag: svfc::Status::bad_format's "classic/FD mismatch").
+Status expected_header(const CanFrame& f, bool id_ok, std::uint8_t len, unsigned allowed_flags) {
+  if (f.error || f.extended || f.rtr || f.fd || f.brs || f.esi) return Status::bad_format;
+  if (!id_ok) return Status::unknown_id;
+  if (f.len != len) return Status::bad_length;
+  if (f.data[0] != reference_crc(f)) return Status::bad_crc;
+  if (((static_cast<unsigned>(f.data[1]) >> 4U) & ~allowed_flags) != 0U) return Status::reserved_bits;
+  return Status::ok;
+}
+
+std::int16_t raw_at(const CanFrame& f, std::size_t at) {
+  return static_cast<std::int16_t>(static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8U)));
+}
+std::uint16_t u16_at(const CanFrame& f, std::size_t at) {
+  return static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8U));
+}
+std::uint8_t counter_of(const CanFrame& f) { return static_cast<std::uint8_t>(f.data[1] & 0x0FU); }
+bool flag_of(const CanFrame& f) { return ((f.data[1] >> 4U) & 0x1U) != 0; }
+
+bool known_status(std::uint8_t raw) {
+  for (Status s : svfc::kAllStatuses) {
+    if (static_cast<std::uint8_t>(s) == raw) return true;
+  }
+  return false;
+}
+
+/// Same ID, length, classic base data frame and payload bytes [from, to).
+bool same_bytes(const CanFrame& a, const CanFrame& b, std::size_t from, std::size_t to) {
+  for (std::size_t i = from; i < to; ++i) {
+    if (a.data[i] != b.data[i]) return false;
+  }
+  return true;
+}
+bool same_frame(const CanFrame& a, const CanFrame& b) {
+  return a.id == b.id && a.len == b.len && a.extended == b.extended && a.rtr == b.rtr && a.fd == b.fd &&
+         a.brs == b.brs && a.esi == b.esi && a.error == b.error && same_bytes(a, b, 0, a.len);
+}
+
+constexpr std::uint8_t kSentinelCounter = 0xAB;
+
+void decode_all(const CanFrame& f) {
+  const std::string what = describe(f);
+  int accepted = 0;
+
+  {  // Actuator command.
+    const can::ActuatorCommand sentinel{7, 123.25, true};
+    can::ActuatorCommand m = sentinel;
+    std::uint8_t ctr = kSentinelCounter;
+    const Status s = can::decode(f, m, ctr);
+    Status e = expected_header(f, can::is_actuator_id(f.id), can::kActuatorLen, can::kFlagKeepalive);
+    if (e == Status::ok && raw_at(f, 2) == can::kRawNotAvailable) e = Status::value_not_available;
+    FUZZ_CHECK(s == e, "actuator decode: " + got(s, e) + " for " + what);
+    if (s != Status::ok) {
+      FUZZ_CHECK(m.index == sentinel.index && m.deflection_rad == sentinel.deflection_rad &&
+                     m.keepalive == sentinel.keepalive && ctr == kSentinelCounter,
+                 "a failed actuator decode wrote its output: " + what);
+    } else {
+      ++accepted;
+      FUZZ_CHECK(m.index == f.id - can::kActuatorBaseId, what);
+      FUZZ_CHECK(m.deflection_rad == static_cast<double>(raw_at(f, 2)) * can::kDeflectionLsbRad, what);
+      FUZZ_CHECK(m.keepalive == flag_of(f) && ctr == counter_of(f), what);
+      CanFrame g;
+      FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "an accepted command does not encode again: " + what);
+      FUZZ_CHECK(same_frame(f, g), "re-encoding an accepted command changes it: " + what + " -> " + describe(g));
+    }
+  }
+
+  const auto sensor = [&](std::uint32_t id, std::size_t n, double lsb, auto decoded, const char* name) {
+    std::uint8_t ctr = kSentinelCounter;
+    double v[3] = {0, 0, 0};
+    bool sat = false;
+    std::uint16_t seq = 0;
+    bool untouched = false;
+    CanFrame again;
+    const Status s = decoded(ctr, v, sat, seq, untouched, again);
+    Status e = expected_header(f, f.id == id, can::kSensorLen, can::kFlagSaturated);
+    for (std::size_t i = 0; i < n && e == Status::ok; ++i) {
+      if (raw_at(f, 2 + 2 * i) == can::kRawNotAvailable) e = Status::value_not_available;
+    }
+    FUZZ_CHECK(s == e, std::string(name) + " decode: " + got(s, e) + " for " + what);
+    if (s != Status::ok) {
+      FUZZ_CHECK(untouched && ctr == kSentinelCounter, std::string("a failed ") + name + " decode wrote: " + what);
+      return;
+    }
+    ++accepted;
+    for (std::size_t i = 0; i < n; ++i) {
+      FUZZ_CHECK(v[i] == static_cast<double>(raw_at(f, 2 + 2 * i)) * lsb, std::string(name) + ": " + what);
+    }
+    FUZZ_CHECK(sat == flag_of(f) && ctr == counter_of(f), std::string(name) + ": " + what);
+    if (id == can::kSensorVelocityId) FUZZ_CHECK(seq == u16_at(f, 6), "sample_seq: " + what);
+    // Encoding the decoded values gives the same signals and counter (the saturated flag is the encoder's to set).
+    FUZZ_CHECK(
+        again.id == f.id && again.len == f.len && same_bytes(f, again, 2, 8) && counter_of(again) == counter_of(f),
+        std::string("re-encoding an accepted ") + name + " changes it: " + what + " -> " + describe(again));
+    if (!sat) FUZZ_CHECK(same_frame(f, again), std::string(name) + " re-encoded: " + what + " -> " + describe(again));
+  };
+
+  sensor(
+      can::kSensorAttitudeId, 3, can::kAttitudeLsbRad,
+      [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t&, bool& untouched, CanFrame& again) {
+        const can::SensorAttitude sentinel{1.5, -2.5, 3.0, true};
+        can::SensorAttitude m = sentinel;
+        const Status s = can::decode(f, m, ctr);
+        untouched = m.phi_rad == sentinel.phi_rad && m.theta_rad == sentinel.theta_rad &&
+                    m.psi_rad == sentinel.psi_rad && m.saturated == sentinel.saturated;
+        v[0] = m.phi_rad, v[1] = m.theta_rad, v[2] = m.psi_rad, sat = m.saturated;
+        if (s == Status::ok) FUZZ_CHECK(can::encode(m, ctr, again) == Status::ok, "attitude encode");
+        return s;
+      },
+      "attitude");
+  sensor(
+      can::kSensorRatesId, 3, can::kRateLsbRadS,
+      [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t&, bool& untouched, CanFrame& again) {
+        const can::SensorRates sentinel{1.5, -2.5, 3.0, true};
+        can::SensorRates m = sentinel;
+        const Status s = can::decode(f, m, ctr);
+        untouched = m.p_rad_s == sentinel.p_rad_s && m.q_rad_s == sentinel.q_rad_s && m.r_rad_s == sentinel.r_rad_s &&
+                    m.saturated == sentinel.saturated;
+        v[0] = m.p_rad_s, v[1] = m.q_rad_s, v[2] = m.r_rad_s, sat = m.saturated;
+        if (s == Status::ok) FUZZ_CHECK(can::encode(m, ctr, again) == Status::ok, "rates encode");
+        return s;
+      },
+      "rates");
+  sensor(
+      can::kSensorVelocityId, 2, can::kVelocityLsbMS,
+      [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t& seq, bool& untouched, CanFrame& again) {
+        const can::SensorVelocity sentinel{1.5, -2.5, 777, true};
+        can::SensorVelocity m = sentinel;
+        const Status s = can::decode(f, m, ctr);
+        untouched = m.v_m_s == sentinel.v_m_s && m.w_m_s == sentinel.w_m_s && m.sample_seq == sentinel.sample_seq &&
+                    m.saturated == sentinel.saturated;
+        v[0] = m.v_m_s, v[1] = m.w_m_s, seq = m.sample_seq, sat = m.saturated;
+        if (s == Status::ok) FUZZ_CHECK(can::encode(m, ctr, again) == Status::ok, "velocity encode");
+        return s;
+      },
+      "velocity");
+
+  {  // Firmware status.
+    const can::FirmwareStatus sentinel{Status::io_error, 0xEE, 0xBEEF, 0xCAFE};
+    can::FirmwareStatus m = sentinel;
+    std::uint8_t ctr = kSentinelCounter;
+    const Status s = can::decode(f, m, ctr);
+    Status e = expected_header(f, f.id == can::kFirmwareStatusId, can::kStatusLen, 0);
+    if (e == Status::ok && !known_status(f.data[2])) e = Status::out_of_range;
+    FUZZ_CHECK(s == e, "status decode: " + got(s, e) + " for " + what);
+    if (s != Status::ok) {
+      FUZZ_CHECK(m.last_status == sentinel.last_status && m.mode == sentinel.mode && m.events == sentinel.events &&
+                     m.rx_rejected == sentinel.rx_rejected && ctr == kSentinelCounter,
+                 "a failed status decode wrote its output: " + what);
+    } else {
+      ++accepted;
+      FUZZ_CHECK(static_cast<std::uint8_t>(m.last_status) == f.data[2] && m.mode == f.data[3] &&
+                     m.events == u16_at(f, 4) && m.rx_rejected == u16_at(f, 6) && ctr == counter_of(f),
+                 what);
+      CanFrame g;
+      FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "status encode");
+      FUZZ_CHECK(same_frame(f, g), "re-encoding an accepted status changes it: " + what + " -> " + describe(g));
+    }
+  }
+  FUZZ_CHECK(accepted <= 1, "more than one decoder accepted " + what);
+}
+
+/// The frame an encoder produced: a classic base data frame of this ID and length, its CRC and counter.
+void check_encoded(const CanFrame& f, std::uint32_t id, std::uint8_t len, std::uint8_t counter, bool flag) {
+  const std::string what = describe(f);
+  FUZZ_CHECK(svfc::hal::is_well_formed(f) && !f.extended && !f.rtr && !f.fd && !f.brs && !f.esi && !f.error, what);
+  FUZZ_CHECK(f.id == id && f.len == len, what);
+  FUZZ_CHECK(f.data[0] == reference_crc(f), "encoded CRC: " + what);
+  FUZZ_CHECK(counter_of(f) == (counter & 0x0FU) && flag_of(f) == flag && (f.data[1] >> 5U) == 0U, what);
+}
+
+CanFrame poisoned() {
+  CanFrame f;
+  f.id = 0x5A5A;
+  f.len = 0x5A;
+  f.data.fill(0x5A);
+  return f;
+}
+bool is_poisoned(const CanFrame& f) {
+  const CanFrame p = poisoned();
+  return f.id == p.id && f.len == p.len && f.data == p.data;
+}
+
+/// The quantised raw value: nearest LSB, ties to even (the codec's rounding); saturated at +-32767 when `clamp`.
+double quantised(double v, double lsb, bool clamp, bool& saturated) {
+  const double r = std::nearbyint(v / lsb);
+  const double max = can::kRawMax;
+  if (clamp && (r > max || r < -max)) {
+    saturated = true;
+    return r > 0 ? max : -max;
+  }
+  return r;
+}
+
+void round_trip(svfc::fuzz::Input& in) {
+  const std::uint8_t which = static_cast<std::uint8_t>(in.u8() % 5U);
+  const std::uint8_t counter = in.u8();
+  CanFrame f = poisoned();
+  switch (which) {
+    case 0: {
+      const can::ActuatorCommand m{static_cast<std::uint8_t>(in.u8() & 0x7U), in.value(can::kDeflectionLsbRad),
+                                   in.flag()};
+      const Status s = can::encode(m, counter, f);
+      bool sat = false;
+      const double r = quantised(m.deflection_rad, can::kDeflectionLsbRad, false, sat);
+      const Status e = m.index >= can::kActuatorCount || !std::isfinite(m.deflection_rad) ? Status::invalid_argument
+                       : std::abs(r) > can::kRawMax                                       ? Status::out_of_range
+                                                                                          : Status::ok;
+      FUZZ_CHECK(s == e, "actuator encode of " + std::to_string(m.deflection_rad) + ": " + got(s, e));
+      if (s != Status::ok) {
+        FUZZ_CHECK(is_poisoned(f), "a failed encode wrote the frame");
+        return;
+      }
+      check_encoded(f, can::kActuatorBaseId + m.index, can::kActuatorLen, counter, m.keepalive);
+      can::ActuatorCommand d;
+      std::uint8_t c = 0;
+      FUZZ_CHECK(can::decode(f, d, c) == Status::ok, "decode(encode(command)) fails: " + describe(f));
+      FUZZ_CHECK(d.index == m.index && d.keepalive == m.keepalive && c == (counter & 0x0FU), describe(f));
+      FUZZ_CHECK(d.deflection_rad == r * can::kDeflectionLsbRad,
+                 "decode(encode(x)) is not x quantised: x = " + std::to_string(m.deflection_rad));
+      FUZZ_CHECK(std::abs(d.deflection_rad - m.deflection_rad) <= 0.5 * can::kDeflectionLsbRad + 1e-12,
+                 "quantisation error beyond half an LSB: x = " + std::to_string(m.deflection_rad));
+      return;
+    }
+    case 1:
+    case 2:
+    case 3: {
+      static constexpr std::uint32_t kIds[] = {can::kSensorAttitudeId, can::kSensorRatesId, can::kSensorVelocityId};
+      static constexpr double kLsb[] = {can::kAttitudeLsbRad, can::kRateLsbRadS, can::kVelocityLsbMS};
+      const std::size_t k = which - 1U;
+      const std::size_t n = k == 2 ? 2 : 3;
+      double v[3];
+      for (double& x : v) x = in.value(kLsb[k]);
+      const std::uint16_t seq = in.u16();
+      Status s = Status::ok;
+      if (k == 0) s = can::encode(can::SensorAttitude{v[0], v[1], v[2], in.flag()}, counter, f);
+      if (k == 1) s = can::encode(can::SensorRates{v[0], v[1], v[2], in.flag()}, counter, f);
+      if (k == 2) s = can::encode(can::SensorVelocity{v[0], v[1], seq, in.flag()}, counter, f);
+      bool finite = true;
+      for (std::size_t i = 0; i < n; ++i) finite = finite && std::isfinite(v[i]);
+      const Status e = finite ? Status::ok : Status::invalid_argument;
+      FUZZ_CHECK(s == e, "sensor encode: " + got(s, e));
+      if (s != Status::ok) {
+        FUZZ_CHECK(is_poisoned(f), "a failed encode wrote the frame");
+        return;
+      }
+      bool sat = false;
+      double r[3];
+      for (std::size_t i = 0; i < n; ++i) r[i] = quantised(v[i], kLsb[k], true, sat);
+      check_encoded(f, kIds[k], can::kSensorLen, counter, sat);
+      std::uint8_t c = 0;
+      double d[3] = {0, 0, 0};
+      bool dsat = false;
+      Status ds = Status::ok;
+      if (k == 0) {
+        can::SensorAttitude m;
+        ds = can::decode(f, m, c);
+        d[0] = m.phi_rad, d[1] = m.theta_rad, d[2] = m.psi_rad, dsat = m.saturated;
+      } else if (k == 1) {
+        can::SensorRates m;
+        ds = can::decode(f, m, c);
+        d[0] = m.p_rad_s, d[1] = m.q_rad_s, d[2] = m.r_rad_s, dsat = m.saturated;
+      } else {
+        can::SensorVelocity m;
+        ds = can::decode(f, m, c);
+        d[0] = m.v_m_s, d[1] = m.w_m_s, dsat = m.saturated;
+        FUZZ_CHECK(m.sample_seq == seq, "sample_seq round trip");
+      }
+      FUZZ_CHECK(ds == Status::ok, "decode(encode(sensor)) fails: " + describe(f));
+      FUZZ_CHECK(dsat == sat && c == (counter & 0x0FU), "saturated flag or counter: " + describe(f));
+      for (std::size_t i = 0; i < n; ++i) {
+        FUZZ_CHECK(d[i] == r[i] * kLsb[k], "decode(encode(x)) is not x quantised: x = " + std::to_string(v[i]));
+      }
+      return;
+    }
+    default: {
+      const std::uint8_t sel = in.u8();
+      const std::uint8_t raw = (sel & 0x80U) != 0 ? in.u8() : static_cast<std::uint8_t>(svfc::kAllStatuses[sel % 30U]);
+      const std::uint8_t mode = in.u8();
+      const std::uint16_t events = in.u16();
+      const std::uint16_t rejected = in.u16();
+      const can::FirmwareStatus m{static_cast<Status>(raw), mode, events, rejected};
+      FUZZ_CHECK(can::encode(m, counter, f) == Status::ok, "status encode");
+      check_encoded(f, can::kFirmwareStatusId, can::kStatusLen, counter, false);
+      can::FirmwareStatus d;
+      std::uint8_t c = 0;
+      const Status ds = can::decode(f, d, c);
+      FUZZ_CHECK(ds == (known_status(raw) ? Status::ok : Status::out_of_range), "status round trip: " + describe(f));
+      if (ds == Status::ok) {
+        FUZZ_CHECK(d.last_status == m.last_status && d.mode == mode && d.events == events &&
+                       d.rx_rejected == rejected && c == (counter & 0x0FU),
+                   "status round trip: " + describe(f));
+      }
+      return;
+    }
+  }
+}
+
+void sequence(svfc::fuzz::Input& in) {
+  can::SequenceCheck sc;
+  bool primed = false;
+  std::uint8_t last = 0;
+  bool jumped[16] = {};  // counters seen as jumps since the last commit, reset or +1
+  int prev_jump = -1;    // the counter of the immediately preceding check, when it was a jump
+  bool accepted_jump = false;
+  std::uint32_t resyncs = 0;
+  const unsigned n = in.u8() % 64U;
+  for (unsigned op_i = 0; op_i < n && !in.empty(); ++op_i) {
+    const std::uint8_t op = in.u8();
+    if ((op & 0xC0U) == 0xC0U) {
+      sc.reset();
+      primed = false;
+      for (bool& j : jumped) j = false;
+      prev_jump = -1;
+      accepted_jump = false;
+      continue;
+    }
+    const auto c = static_cast<std::uint8_t>(op & 0x0FU);
+    const std::uint8_t raw = (op & 0x10U) != 0 ? static_cast<std::uint8_t>(c | 0xF0U) : c;  // check() masks
+    const Status s = sc.check(raw);
+    const std::string where = "counter " + std::to_string(c) + " after " + std::to_string(last);
+    accepted_jump = false;
+    if (!primed) {
+      FUZZ_CHECK(s == Status::ok, "the first frame after a reset is refused: " + where);
+      prev_jump = -1;
+    } else {
+      const unsigned d = (static_cast<unsigned>(c) - last) & 0x0FU;
+      if (d == 1) {
+        FUZZ_CHECK(s == Status::ok, "the next counter is refused: " + where);
+        for (bool& j : jumped) j = false;
+        prev_jump = -1;
+      } else if (d == 0) {
+        FUZZ_CHECK(s == Status::bad_counter, "a repeated counter is accepted: " + where);
+        prev_jump = -1;
+      } else {
+        const auto before = static_cast<std::uint8_t>((c + 15U) & 0x0FU);
+        if (s == Status::ok) {
+          FUZZ_CHECK(jumped[before], "a jump accepted without the frame before it (a stray frame resyncs): " + where);
+          accepted_jump = true;
+          jumped[c] = true;  // the new sequence's latest frame (it continues if this one is not committed)
+          prev_jump = c;
+        } else {
+          FUZZ_CHECK(s == Status::bad_counter, "a jump refused with " + std::string(svfc::to_string(s)));
+          FUZZ_CHECK(prev_jump != before, "a new sequence continued by the next frame is not followed: " + where);
+          jumped[c] = true;
+          prev_jump = c;
+        }
+      }
+    }
+    if (s == Status::ok && (op & 0x20U) == 0) {
+      sc.commit(raw);
+      if (accepted_jump) ++resyncs;
+      primed = true;
+      last = c;
+      for (bool& j : jumped) j = false;
+      prev_jump = -1;
+    }
+    FUZZ_CHECK(sc.resyncs() == resyncs,
+               "resyncs() = " + std::to_string(sc.resyncs()) + ", expected " + std::to_string(resyncs));
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  svfc::fuzz::Input in(data, size);
+  while (!in.empty()) {
+    switch (in.u8() % 3U) {
+      case 0:
+        decode_all(svfc::fuzz::frame_from(in, true));
+        break;
+      case 1:
+        round_trip(in);
+        break;
+      default:
+        sequence(in);
+        break;
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,461 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Fuzz target: the firmware's ControlNode (firmware/app) over an in-process bus, in float (the board's
+// scalar) and double. The input first picks a configuration through the firmware's own keys (the paper or
+// the flyable profile; actuator travel, slew, safe command, node timing, trigger, gains), which must pass
+// config::check() as svfc requires; then a sequence of operations: complete sensor samples with any values
+// (in any order, with losses and counter jumps), single sensor frames, arbitrary frames (any ID, flags,
+// length, payload, optionally a correct CRC), bit-flipped valid frames, frames handed to on_frame() directly
+// (malformed ones too), control steps at increasing step indices (with jumps), bus-off periods and transmit
+// deadlines that have passed. Invariants:
+//   - no sanitizer report, no crash, no assertion;
+//   - every received frame is accepted, ignored (error frames, the node's own and its peers' IDs) or
+//     counted under exactly one rejection reason: the node's RejectCounts equal, reason by reason, those of
+//     a model written from the protocol's rules (codec status, attitude beyond pi, alive counter per ID), so
+//     RejectCounts.total() is the number of frames rejected; completed samples agree with the model;
+//   - every frame the node sends decodes with the codec's own decoder (actuator commands and FC_STATUS
+//     only), with +1 alive counters per ID; every command is within the configured travel (half an LSB of
+//     quantisation allowed, as the bus carries 1 mrad); the outcome, the node's counters and the frames on
+//     the bus agree; FC_STATUS reports the outcome's status, mode and the rejected-frame count;
+//   - failsafe is silent after its safe command; the held command is repeated after keepalive_steps of
+//     silence and a status frame goes out on its period whenever the bus takes frames.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "fuzz_support.hpp"
+#include "svfc/app/config.hpp"
+#include "svfc/app/control_node.hpp"
+#include "svfc/hal/inprocess_bus.hpp"
+
+namespace {
+
+namespace can = svfc::hal::can;
+namespace cfg = svfc::config;
+using svfc::Status;
+using svfc::fuzz::Input;
+using svfc::hal::CanFrame;
+
+const std::vector<cfg::Assignment>& flyable_profile() {
+  static const std::vector<cfg::Assignment> list = [] {
+    std::vector<cfg::Assignment> out;
+    if (std::optional<cfg::Error> e = cfg::read_toml(SVFC_SOURCE_DIR "/profiles/flyable.toml", out)) {
+      svfc::fuzz::fail(__FILE__, __LINE__, "read_toml", e->message());
+    }
+    return out;
+  }();
+  return list;
+}
+
+std::string join(const std::array<double, 5>& v) {
+  std::string s;
+  for (double x : v) s += (s.empty() ? "" : ",") + cfg::format_number(x);
+  return s;
+}
+
+/// A configuration svfc would run (through its keys and check()), or false.
+bool configure(Input& in, cfg::FirmwareConfig& fc) {
+  const cfg::Registry<cfg::FirmwareConfig>& keys = cfg::firmware_registry();
+  const std::uint8_t sel = in.u8();
+  if ((sel & 0x01U) != 0) {
+    if (std::optional<cfg::Error> e = keys.apply_all(fc, flyable_profile(), "flyable.toml")) {
+      svfc::fuzz::fail(__FILE__, __LINE__, "flyable profile", e->message());
+    }
+  }
+  std::vector<std::string> sets;
+  if ((sel & 0x02U) != 0) {
+    std::array<double, 5> travel{};
+    for (double& t : travel) {
+      const unsigned b = in.u8();
+      t = b < 128 ? 0.005 + 0.005 * b : b < 250 ? 0.25 * (b - 127) : 32.0;
+    }
+    sets.push_back("limits.travel_rad=" + join(travel));
+  }
+  if ((sel & 0x04U) != 0) {
+    std::array<double, 5> safe{};
+    for (double& s : safe) s = 0.01 * static_cast<std::int8_t>(in.u8());
+    sets.push_back("node.safe_command_rad=" + join(safe));
+  }
+  if ((sel & 0x08U) != 0) {
+    std::array<double, 5> slew{};
+    for (double& s : slew) s = 0.5 + 0.5 * in.u8();
+    sets.push_back("limits.slew_rad_s=" + join(slew));
+  }
+  if ((sel & 0x10U) != 0) {
+    const unsigned timeout = 1U + in.u8() % 50U;
+    sets.push_back("node.keepalive_ms=" + std::to_string(1U + in.u8() % 100U));
+    sets.push_back("node.status_ms=" + std::to_string(1U + in.u8()));
+    sets.push_back("node.sensor_timeout_ms=" + std::to_string(timeout));
+    sets.push_back("node.failsafe_ms=" + std::to_string(timeout + in.u8()));
+  }
+  if ((sel & 0x20U) != 0) sets.push_back(std::string("trigger.enabled=") + (in.flag() ? "on" : "off"));
+  if ((sel & 0x40U) != 0) sets.push_back("controller.chi2=" + cfg::format_number(std::pow(10.0, in.u8() % 7U)));
+  for (const std::string& s : sets) {
+    if (keys.apply_assignment(fc, s)) return false;
+  }
+  return !cfg::check(fc);
+}
+
+/// The receive side as the protocol defines it, frame by frame (the oracle for the node's accounting).
+struct Model {
+  can::SequenceCheck seq[3]{};
+  bool got[3]{};
+  std::uint8_t ctr[3]{};
+  svfc::RejectCounts rejects{};
+  std::uint64_t rejected = 0, samples = 0;
+
+  static bool within_pi(double a) {
+    constexpr double kLimit = std::numbers::pi + 0.5 * can::kAttitudeLsbRad;  // pi, encoded, rounds up
+    return a <= kLimit && a >= -kLimit;
+  }
+  void reject(Status s) {
+    FUZZ_CHECK(rejects.add(s), std::string("not a frame rejection: ") + svfc::to_string(s));
+    ++rejected;
+  }
+  /// True when the frame completes a sample.
+  bool feed(const CanFrame& f) {
+    if (f.error) return false;  // error frames are the backend's to count
+    int i = -1;
+    if (!f.extended && f.id == can::kSensorAttitudeId) i = 0;
+    if (!f.extended && f.id == can::kSensorRatesId) i = 1;
+    if (!f.extended && f.id == can::kSensorVelocityId) i = 2;
+    if (i < 0) {
+      if (!f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId)) return false;
+      reject(f.extended ? Status::bad_format : Status::unknown_id);
+      return false;
+    }
+    std::uint8_t c = 0;
+    Status s = Status::ok;
+    if (i == 0) {
+      can::SensorAttitude a;
+      s = can::decode(f, a, c);
+      if (s == Status::ok && !(within_pi(a.phi_rad) && within_pi(a.theta_rad) && within_pi(a.psi_rad)))
+        s = Status::out_of_range;
+    } else if (i == 1) {
+      can::SensorRates r;
+      s = can::decode(f, r, c);
+    } else {
+      can::SensorVelocity v;
+      s = can::decode(f, v, c);
+    }
+    const auto k = static_cast<std::size_t>(i);
+    if (s == Status::ok) s = seq[k].check(c);
+    if (s != Status::ok) {
+      reject(s);
+      return false;
+    }
+    seq[k].commit(c);
+    got[k] = true;
+    ctr[k] = c;
+    if (got[0] && got[1] && got[2] && ctr[0] == ctr[1] && ctr[1] == ctr[2]) {
+      got[0] = got[1] = got[2] = false;
+      ++samples;
+      return true;
+    }
+    return false;
+  }
+};
+
+std::string counts(const svfc::RejectCounts& r) {
+  std::string s;
+  for (std::size_t i = 0; i < r.count.size(); ++i) {
+    if (r.count[i] != 0)
+      s += std::string(svfc::to_string(svfc::kFrameRejections[i])) + "=" + std::to_string(r.count[i]) + " ";
+  }
+  return s.empty() ? "none" : s;
+}
+
+template <typename T> class Run {
+ public:
+  Run(Input& in, const cfg::FirmwareConfig& fc)
+      : in_(in),
+        fc_(fc),
+        nc_(cfg::node_config(fc)),
+        fw_(medium_.attach()),
+        sim_(medium_.attach()),
+        node_(fc.controller, nc_, *fw_, fc.reference) {
+    medium_.set_time_us(now_us_);
+  }
+
+  void run() {
+    if (node_.config_status() != Status::ok) return;  // svfc refuses to start (exit 2); not a runtime state
+    constexpr unsigned kMaxOps = 2000, kMaxSteps = 400;
+    unsigned ops = 0;
+    while (!in_.empty() && ops++ < kMaxOps && steps_ < kMaxSteps) {
+      switch (in_.u8() % 10U) {
+        case 0:
+        case 1:
+          send_sample();
+          break;
+        case 2: {
+          const unsigned kind = in_.u8() % 3U;
+          send(sensor_frame(kind, in_.u8()));  // any alive counter
+          break;
+        }
+        case 3:
+          send(svfc::fuzz::frame_from(in_, false));
+          break;
+        case 4:
+          send(mutated());
+          break;
+        case 5:
+          direct();
+          break;
+        case 6:
+          bus_off_ = !bus_off_;
+          fw_->set_bus_off(bus_off_);
+          break;
+        default:
+          step();
+          break;
+      }
+    }
+    poll();
+  }
+
+ private:
+  CanFrame sensor_frame(unsigned kind, std::uint8_t counter) {
+    CanFrame f;
+    const std::uint8_t sel = in_.u8();
+    // Attitude mostly within +-0.127 rad (a flyable attitude), otherwise anywhere in the frame's range.
+    const auto raw = [&](bool small) {
+      return small ? static_cast<double>(static_cast<std::int8_t>(in_.u8())) * 10.0 : static_cast<double>(in_.i16());
+    };
+    Status s = Status::ok;
+    if (kind == 0) {
+      double v[3];
+      for (double& x : v) x = raw((sel & 0x1U) == 0) * can::kAttitudeLsbRad;
+      s = can::encode(can::SensorAttitude{v[0], v[1], v[2], false}, counter, f);
+    } else if (kind == 1) {
+      double v[3];
+      for (double& x : v) x = raw((sel & 0x2U) == 0) * can::kRateLsbRadS;
+      s = can::encode(can::SensorRates{v[0], v[1], v[2], false}, counter, f);
+    } else {
+      double v[2];
+      for (double& x : v) x = raw((sel & 0x4U) == 0) * can::kVelocityLsbMS;
+      s = can::encode(can::SensorVelocity{v[0], v[1], seq_++, false}, counter, f);
+    }
+    FUZZ_CHECK(s == Status::ok, "sensor encode");
+    return f;
+  }
+
+  void send_sample() {
+    const std::uint8_t sel = in_.u8();
+    static constexpr unsigned kOrders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    const unsigned* order = kOrders[(sel & 0x7U) % 6U];
+    const unsigned lost = (sel & 0x08U) != 0 ? (sel >> 4U) % 3U : 3U;  // sometimes one frame is lost
+    for (unsigned j = 0; j < 3; ++j) {
+      const CanFrame f = sensor_frame(order[j], counter_);
+      if (order[j] != lost) send(f);
+    }
+    counter_ = static_cast<std::uint8_t>((counter_ + ((sel & 0x80U) != 0 ? 2U : 1U)) & 0x0FU);
+  }
+
+  CanFrame mutated() {
+    const unsigned kind = in_.u8() % 3U;
+    CanFrame f = sensor_frame(kind, in_.u8());
+    const unsigned flips = 1U + in_.u8() % 3U;
+    for (unsigned i = 0; i < flips; ++i) {
+      const unsigned at = in_.u8();
+      f.data[(at >> 3U) % 8U] = static_cast<std::uint8_t>(f.data[(at >> 3U) % 8U] ^ (1U << (at & 7U)));
+    }
+    const std::uint8_t sel = in_.u8();
+    if ((sel & 0x1U) != 0) f.data[0] = can::frame_crc(f);
+    if ((sel & 0x2U) != 0) f.len = static_cast<std::uint8_t>(sel >> 4U);
+    return f;
+  }
+
+  void send(const CanFrame& f) {
+    const bool room = fw_->pending() < svfc::hal::kInProcessQueueDepth;
+    const Status s = sim_->send(f);
+    if (!svfc::hal::is_well_formed(f)) {
+      FUZZ_CHECK(s == Status::invalid_argument, "a malformed frame was sent");
+      return;
+    }
+    FUZZ_CHECK(s == Status::ok, std::string("sim send: ") + svfc::to_string(s));
+    if (room && model_.feed(f)) model_fresh_ = true;
+  }
+
+  void compare(const char* when) {
+    const svfc::app::NodeCounters& c = node_.counters();
+    FUZZ_CHECK(c.rejects.count == model_.rejects.count, std::string(when) + ": the node counted " + counts(c.rejects) +
+                                                            ", the protocol says " + counts(model_.rejects));
+    FUZZ_CHECK(c.rejects.total() == model_.rejected, "RejectCounts total is not the frames rejected");
+    FUZZ_CHECK(c.samples == model_.samples, std::string(when) + ": samples " + std::to_string(c.samples) +
+                                                ", the protocol says " + std::to_string(model_.samples));
+  }
+
+  bool poll() {
+    const bool fresh = node_.poll_bus();
+    FUZZ_CHECK(fw_->pending() == 0, "poll_bus left frames in the queue");
+    FUZZ_CHECK(fresh == model_fresh_, "poll_bus: a completed sample disagrees with the protocol");
+    model_fresh_ = false;
+    compare("poll_bus");
+    return fresh;
+  }
+
+  void direct() {
+    if (poll()) node_.stamp_sample(k_);
+    const CanFrame f = (in_.u8() & 1U) != 0 ? svfc::fuzz::frame_from(in_, true) : mutated();
+    const bool expected = model_.feed(f);
+    const bool completed = node_.on_frame(f);
+    FUZZ_CHECK(completed == expected, "on_frame: a completed sample disagrees with the protocol");
+    compare("on_frame");
+    if (completed) node_.stamp_sample(k_);
+  }
+
+  void step() {
+    // The caller's clock: step indices increase, by one mostly, sometimes by many periods.
+    const std::uint8_t b = in_.u8();
+    const std::uint64_t delta = b < 200 ? 1U + b % 8U : b < 250 ? 1U + in_.u16() : 1U + in_.u32();
+    k_ = started_ ? k_ + delta : delta - 1U;
+    started_ = true;
+    if (poll()) node_.stamp_sample(k_);
+    const std::uint8_t d = in_.u8();
+    std::uint64_t deadline = svfc::hal::kNoDeadline;
+    if ((d & 0xC0U) == 0xC0U) deadline = now_us_ - 1U;  // already past: nothing may be sent
+    if ((d & 0xC0U) == 0x80U) deadline = now_us_ + 1000U;
+    const bool tx_ok = !bus_off_ && (deadline == svfc::hal::kNoDeadline || deadline >= now_us_);
+
+    const svfc::app::StepOutcome out = node_.step(k_, deadline);
+    ++steps_;
+    std::vector<CanFrame> rx;
+    for (CanFrame f; sim_->receive(f) == Status::ok;) rx.push_back(f);
+    const std::string at =
+        "step " + std::to_string(k_) + " (" + svfc::to_string(out.status) + ", " + svfc::app::to_string(out.mode) + ")";
+
+    FUZZ_CHECK(rx.size() == out.frames_sent && node_.sent_count() == rx.size(), at + ": frames on the bus");
+    unsigned actuator = 0, keepalive = 0, status = 0;
+    for (std::size_t j = 0; j < rx.size(); ++j) {
+      const CanFrame& f = rx[j];
+      const CanFrame& s = node_.sent_frames()[j];
+      FUZZ_CHECK(s.id == f.id && s.len == f.len && s.data == f.data, at + ": sent_frames() is not what was sent");
+      if (can::is_actuator_id(f.id)) {
+        can::ActuatorCommand cmd;
+        std::uint8_t c = 0;
+        const Status ds = can::decode(f, cmd, c);
+        FUZZ_CHECK(ds == Status::ok, at + ": a command frame fails the codec's decode: " + svfc::to_string(ds));
+        const double travel = fc_.controller.limits.travel_rad[cmd.index];
+        FUZZ_CHECK(std::abs(cmd.deflection_rad) <= travel + 0.5 * can::kDeflectionLsbRad + 1e-12,
+                   at + ": actuator " + std::to_string(cmd.index) + " commanded " +
+                       cfg::format_number(cmd.deflection_rad) + " rad, travel " + cfg::format_number(travel));
+        FUZZ_CHECK(!act_seen_[cmd.index] || c == ((act_ctr_[cmd.index] + 1U) & 0x0FU),
+                   at + ": actuator alive counter not +1");
+        act_seen_[cmd.index] = true;
+        act_ctr_[cmd.index] = c;
+        ++actuator;
+        if (cmd.keepalive) ++keepalive;
+      } else if (f.id == can::kFirmwareStatusId) {
+        can::FirmwareStatus st;
+        std::uint8_t c = 0;
+        const Status ds = can::decode(f, st, c);
+        FUZZ_CHECK(ds == Status::ok, at + ": FC_STATUS fails the codec's decode: " + svfc::to_string(ds));
+        FUZZ_CHECK(!status_seen_ || c == ((status_ctr_ + 1U) & 0x0FU), at + ": status alive counter not +1");
+        status_seen_ = true;
+        status_ctr_ = c;
+        const std::uint32_t total = node_.counters().rejects.total();
+        FUZZ_CHECK(st.last_status == out.status, at + ": FC_STATUS status");
+        FUZZ_CHECK(((st.mode & can::kModeNodeMask) >> can::kModeNodeShift) == static_cast<unsigned>(out.mode),
+                   at + ": FC_STATUS mode");
+        FUZZ_CHECK(((st.mode & can::kModeTriggerEnabled) != 0) == fc_.controller.trigger_enabled, at + ": trigger bit");
+        FUZZ_CHECK(((st.mode & can::kModeSampleStale) != 0) == (out.status == Status::sample_stale),
+                   at + ": stale bit");
+        FUZZ_CHECK(((st.mode & can::kModeHolding) != 0) == (out.status != Status::ok), at + ": holding bit");
+        FUZZ_CHECK(st.rx_rejected == (total > 0xFFFFU ? 0xFFFFU : total), at + ": FC_STATUS rejected frames");
+        FUZZ_CHECK(st.events == (node_.counters().events & 0xFFFFU), at + ": FC_STATUS events");
+        ++status;
+      } else {
+        FUZZ_CHECK(false, at + ": the node sent a frame of ID " + std::to_string(f.id));
+      }
+    }
+    FUZZ_CHECK(actuator == out.actuator_frames && (status != 0) == out.status_frame && status <= 1,
+               at + ": the outcome does not count the frames sent");
+    FUZZ_CHECK(out.keepalive == (keepalive != 0) || (out.keepalive && !tx_ok), at + ": keepalive flag");
+    FUZZ_CHECK(!out.event || out.status == Status::ok, at + ": an event on a refused sample");
+    FUZZ_CHECK(out.mode == node_.mode(), at + ": mode");
+    if (out.status == Status::failsafe) FUZZ_CHECK(out.mode == svfc::app::Mode::failsafe, at);
+    if (out.mode == svfc::app::Mode::failsafe && out.status != Status::failsafe) {
+      FUZZ_CHECK(actuator == 0, at + ": commands in failsafe (after the safe command)");
+    }
+    if (!tx_ok) FUZZ_CHECK(rx.empty(), at + ": frames sent although the bus takes none");
+    // The held command is repeated after keepalive_steps of silence (outside failsafe).
+    if (tx_ok && commanded_ && out.mode != svfc::app::Mode::failsafe && k_ - last_command_k_ >= nc_.keepalive_steps) {
+      FUZZ_CHECK(actuator == can::kActuatorCount, at + ": silent for keepalive_steps or longer");
+    }
+    if (actuator != 0) {
+      commanded_ = true;
+      last_command_k_ = k_;
+    }
+    // FC_STATUS on its period (the node's grid of status_steps).
+    const bool due = !status_due_seen_ || k_ - status_grid_k_ >= nc_.status_steps;
+    if (due) {
+      status_due_seen_ = true;
+      status_grid_k_ = k_ - k_ % nc_.status_steps;
+    }
+    FUZZ_CHECK((status != 0) == (due && tx_ok), at + ": status frame off its period");
+
+    actuator_total_ += actuator;
+    keepalive_total_ += keepalive;
+    status_total_ += status;
+    tx_failures_ += out.tx_failures;
+    const svfc::app::NodeCounters& c = node_.counters();
+    FUZZ_CHECK(c.steps == steps_, "steps counter");
+    FUZZ_CHECK(c.actuator_frames + c.keepalive_frames == actuator_total_ && c.keepalive_frames == keepalive_total_,
+               at + ": actuator frame counters");
+    FUZZ_CHECK(c.status_frames == status_total_, at + ": status frame counter");
+    FUZZ_CHECK(c.tx_failures == tx_failures_, at + ": tx failure counter");
+    FUZZ_CHECK(c.events <= c.steps && c.stale_steps + c.held_steps <= c.steps, at + ": step counters");
+    compare("step");
+
+    if ((d & 0x20U) != 0) {  // time moves on (transmit deadlines are judged by the medium's clock)
+      now_us_ += 1U + in_.u16();
+      medium_.set_time_us(now_us_);
+    }
+  }
+
+  Input& in_;
+  const cfg::FirmwareConfig& fc_;
+  const svfc::app::NodeConfig nc_;
+  svfc::hal::InProcessMedium medium_;
+  svfc::hal::InProcessBus* fw_;
+  svfc::hal::InProcessBus* sim_;
+  svfc::app::ControlNode<T> node_;
+  Model model_;
+  bool model_fresh_ = false;
+
+  std::uint64_t now_us_ = 1'000'000;
+  bool bus_off_ = false;
+  std::uint8_t counter_ = 0;
+  std::uint16_t seq_ = 0;
+  std::uint64_t k_ = 0;
+  bool started_ = false;
+  std::uint64_t steps_ = 0;
+
+  bool act_seen_[can::kActuatorCount]{};
+  std::uint8_t act_ctr_[can::kActuatorCount]{};
+  bool status_seen_ = false;
+  std::uint8_t status_ctr_ = 0;
+  bool commanded_ = false;
+  std::uint64_t last_command_k_ = 0;
+  bool status_due_seen_ = false;
+  std::uint64_t status_grid_k_ = 0;
+  std::uint64_t actuator_total_ = 0, keepalive_total_ = 0, status_total_ = 0, tx_failures_ = 0;
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  Input in(data, size);
+  const bool use_float = (in.u8() & 1U) != 0;
+  cfg::FirmwareConfig fc{};
+  if (!configure(in, fc)) return 0;  // a configuration svfc refuses (the config targets fuzz those)
+  // The medium's receive queues are large (kInProcessQueueDepth frames per endpoint): on the heap.
+  if (use_float) {
+    std::make_unique<Run<float>>(in, fc)->run();
+  } else {
+    std::make_unique<Run<double>>(in, fc)->run();
+  }
+  return 0;
+}
