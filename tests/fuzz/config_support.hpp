@@ -48,11 +48,11 @@ inline std::string quoted(std::string_view text) {
 /// One KEY=VALUE through the firmware's registry (svfc --set): a refusal names something and changes
 /// nothing. True when applied.
 inline bool firmware_set(cfg::FirmwareConfig& c, std::string_view line) {
-  const std::string before = dump(c);
+  const cfg::FirmwareConfig before = c;
   const std::optional<cfg::Error> e = cfg::firmware_registry().apply_assignment(c, line);
   if (!e) return true;
   FUZZ_CHECK(names_something(*e, line), "the error for " + quoted(line) + " names nothing: " + quoted(e->message()));
-  FUZZ_CHECK(dump(c) == before, "a refused assignment changed the configuration: " + quoted(line));
+  FUZZ_CHECK(dump(c) == dump(before), "a refused assignment changed the configuration: " + quoted(line));
   return false;
 }
 
@@ -76,10 +76,11 @@ inline void after_assignments(const cfg::FirmwareConfig& fc) {
   cfg::FirmwareConfig copy{};
   for (const cfg::Key<cfg::FirmwareConfig>& k : keys.keys()) {
     if (k.name == "model.inertia") continue;  // travels as the vehicle.j* values (svsim's firmware_assignments)
-    const std::string kv = k.name + "=" + k.get(fc);
-    const std::optional<cfg::Error> e = keys.apply_assignment(copy, kv);
-    FUZZ_CHECK(!e, "a value the configuration holds is refused when passed on: " + quoted(kv) + ": " +
-                       (e ? e->message() : std::string()));
+    // KEY=VALUE as apply_assignment() splits it (no key name holds '=' or a blank), without its key search.
+    const std::string v = k.get(fc);
+    const std::string why = k.set(copy, v);
+    FUZZ_CHECK(why.empty(),
+               "a value the configuration holds is refused when passed on: " + quoted(k.name + "=" + v) + ": " + why);
   }
   FUZZ_CHECK(dump(copy) == dump(fc), "passing the configuration on changes it:\n" + dump(fc) + "->\n" + dump(copy));
 

@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Fuzz target: configuration files (svfc --config, svsim --config, scenarios, profiles): the input is the
 // file's text, read by the project's own reader, parse_toml() (which refuses non-ASCII and control bytes
-// before toml++ parses), and applied through Registry::apply_file() (firmware) and svsim::apply_file()
-// (simulator) from a private temporary file. Built with assertions on: toml++'s own TOML_ASSERTs abort here.
-// Invariants:
-//   - no sanitizer report, no crash, no assertion (ours or toml++'s); the simulator throws only ConfigError;
+// before toml++ parses), applied through Registry::apply_file() (firmware) from a private temporary file,
+// and through the simulator's keys (svsim::apply_setting, what svsim::apply_file does after read_toml()).
+// Built with assertions on (the fuzz preset): toml++'s TOML_ASSERTs reach config.cpp's handler, after which
+// the parse must go on without a sanitizer report and parse_toml() must refuse the file. Invariants:
+//   - no sanitizer report, no crash, no assertion; the simulator throws only ConfigError;
 //   - parse_toml() either fails with an error that names the file and a line of it and gives a reason, or
 //     gives assignments whose lines are lines of the file;
 //   - apply_file() reads the file exactly as parse_toml() reads the text: it fails exactly when parsing or
@@ -80,12 +81,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     svfc::fuzz::after_assignments(fc);
   }
 
+  // The simulator's registry over the same assignments (svsim::apply_file is read_toml() and these, in order;
+  // the file was parsed twice already).
+  if (parsed) return 0;
   svsim::SimConfig sc{};
-  try {
-    svsim::apply_file(sc, path);
-    svfc::fuzz::sim_after_assignments(sc);
-  } catch (const svsim::ConfigError& e) {
-    FUZZ_CHECK(std::string(e.what()).find(path + ":") == 0, "svsim's error names no file: " + quoted(e.what()));
+  for (const cfg::Assignment& a : list) {
+    try {
+      svsim::apply_setting(sc, a.key, a.value);
+    } catch (const svsim::ConfigError& e) {
+      FUZZ_CHECK(!a.key.empty() ? std::string(e.what()).find("key '") == 0 : !std::string(e.what()).empty(),
+                 "svsim's error names nothing: " + quoted(e.what()));
+      return 0;
+    }
   }
+  svfc::fuzz::sim_after_assignments(sc);
   return 0;
 }
