@@ -102,6 +102,20 @@ TEST(Config, TomlFileErrorsNameFileLineAndKey) {
   std::remove(path.c_str());
 }
 
+TEST(Config, TomlThatTripsTheParsersAssertionsIsRefusedNotAborted) {
+  // Found by tests/fuzz (config_toml): toml++ 3.3.0's parse_key asserts on a table header that starts with
+  // '=' (an abort in a debug build); parse_toml() reports the parser's error with its line instead.
+  std::vector<svfc::config::Assignment> list;
+  const std::optional<svfc::config::Error> e = svfc::config::parse_toml("[=vehicle]ss]_a\nmkg = 0\n", "f.toml", list);
+  ASSERT_TRUE(e.has_value());
+  EXPECT_EQ(e->where, "f.toml:1");
+  EXPECT_FALSE(e->reason.empty());
+  EXPECT_TRUE(list.empty());
+  for (const char* text : {"[=a]\n", "[ =a]\nx = 1\n", "[[=a]]\n", "a.=1\n"}) {
+    EXPECT_TRUE(svfc::config::parse_toml(text, "f.toml", list).has_value()) << text;
+  }
+}
+
 TEST(Config, ModelMismatchByKeyAndByFactor) {
   SimConfig c{};
   apply_setting(c, "plant.scale.mass_kg", "1.2");

@@ -1,6 +1,16 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "svfc/app/config.hpp"
 
+// toml++ 3.3.0 asserts on some malformed ASCII input too (found by fuzzing: a table header "[=x]" fails
+// parse_key's TOML_ASSERT_ASSUME before the parser reports the error it then finds anyway). A configuration
+// file must never abort the program, in debug builds neither: in this, the project's only toml++ translation
+// unit, a failed assertion is recorded instead (execution continues, as in release builds, where toml++
+// compiles its assertions out; the fuzz targets check under ASan that it is safe to), and parse_toml()
+// refuses the file.
+namespace svfc::config::detail {
+void toml_assertion_failed(const char* expr) noexcept;
+}
+#define TOML_ASSERT(expr) ((expr) ? static_cast<void>(0) : ::svfc::config::detail::toml_assertion_failed(#expr))
 #include <toml++/toml.h>
 
 #include <cerrno>
@@ -93,6 +103,15 @@ std::string parse_numbers(std::string_view text, Range r, std::size_t n, bool br
 
 // --- TOML -------------------------------------------------------------------------------------------------
 
+namespace detail {
+namespace {
+thread_local const char* g_toml_assertion = nullptr;  // the first failed toml++ assertion of this parse
+}
+void toml_assertion_failed(const char* expr) noexcept {
+  if (g_toml_assertion == nullptr) g_toml_assertion = expr;
+}
+}  // namespace detail
+
 namespace {
 
 /// Refuse what the configuration language never needs before the parser sees it: the file is ASCII text.
@@ -146,10 +165,14 @@ std::optional<Error> flatten(const toml::table& t, const std::string& prefix, co
 
 std::optional<Error> parse_toml(std::string_view text, const std::string& name, std::vector<Assignment>& out) {
   if (std::optional<Error> e = validate_ascii(text, name)) return e;
+  detail::g_toml_assertion = nullptr;
   toml::parse_result r = toml::parse(text, name);
   if (!r) {
     const toml::parse_error& err = r.error();
     return Error{{}, std::string(err.description()), name + ":" + std::to_string(err.source().begin.line)};
+  }
+  if (detail::g_toml_assertion != nullptr) {  // parsed, but not as toml++ expects: not a file to trust
+    return Error{{}, std::string("malformed TOML (the parser's check '") + detail::g_toml_assertion + "' failed)", name};
   }
   std::vector<Assignment> list;
   if (std::optional<Error> e = flatten(r.table(), "", name, list)) return e;
