@@ -102,6 +102,19 @@ TEST(Config, TomlFileErrorsNameFileLineAndKey) {
   std::remove(path.c_str());
 }
 
+TEST(Config, AnAssignmentWithoutAKeyIsQuoted) {
+  // Found by tests/fuzz (config_set): "--set =5" was refused as "unknown key", naming nothing.
+  SimConfig c{};
+  EXPECT_EQ(error_of([&] { apply_assignment(c, "=5"); }), "'=5': expected KEY=VALUE");
+  EXPECT_EQ(error_of([&] { apply_assignment(c, " \t= 5"); }), "' \t= 5': expected KEY=VALUE");
+  svfc::config::FirmwareConfig f{};
+  const std::optional<svfc::config::Error> e = svfc::config::firmware_registry().apply_assignment(f, "=0.1");
+  ASSERT_TRUE(e.has_value());
+  EXPECT_EQ(e->message(), "'=0.1': expected KEY=VALUE");
+  EXPECT_EQ(error_of([&] { apply_assignment(c, "vehicle.mass_kg="); }),
+            "key 'vehicle.mass_kg': expected a number, got an empty value");
+}
+
 TEST(Config, TomlThatTripsTheParsersAssertionsIsRefusedNotAborted) {
   // Found by tests/fuzz (config_toml): toml++ 3.3.0's parse_key asserts on a table header that starts with
   // '=' (an abort in a debug build); parse_toml() reports the parser's error with its line instead.

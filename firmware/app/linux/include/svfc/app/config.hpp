@@ -85,11 +85,11 @@ template <typename C> class Registry {
     return std::nullopt;
   }
 
-  /// Apply "KEY=VALUE".
+  /// Apply "KEY=VALUE" (a missing or blank KEY is refused with the text quoted).
   [[nodiscard]] std::optional<Error> apply_assignment(C& c, std::string_view text,
                                                       const std::string& unknown = "unknown key") const {
     const auto eq = text.find('=');
-    if (eq == std::string_view::npos)
+    if (eq == std::string_view::npos || trim(text.substr(0, eq)).empty())
       return Error{{}, std::string("'").append(text).append("': expected KEY=VALUE"), {}};
     return apply(c, text.substr(0, eq), text.substr(eq + 1), unknown);
   }
