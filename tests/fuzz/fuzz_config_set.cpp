@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Fuzz target: the configuration keys as the command lines give them (svfc --set and svsim --set
-// KEY=VALUE): each line of the input is one assignment, applied in order through the firmware's registry
+// KEY=VALUE): each line of the input (up to a newline or a NUL) is one assignment, applied in order through the firmware's registry
 // (config::Registry::apply_assignment) and through the simulator's (svsim::apply_assignment). Invariants:
 //   - no sanitizer report, no crash, no assertion; the simulator throws nothing but ConfigError;
 //   - every refusal names something (the key, or the refused text quoted) and leaves the configuration
@@ -21,7 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   svsim::SimConfig sc{};
   std::size_t at = 0;
   for (int lines = 0; at <= text.size() && lines < 64; ++lines) {
-    const std::size_t nl = text.find('\n', at);
+    // One line is one argument; a command-line argument ends at a NUL byte (C strings), so that ends one too.
+    const std::size_t nl = text.find_first_of(std::string_view("\n\0", 2), at);
     const std::string_view line = text.substr(at, nl == std::string_view::npos ? std::string_view::npos : nl - at);
     (void)svfc::fuzz::firmware_set(fc, line);
     svfc::fuzz::sim_set(sc, line);
