@@ -99,6 +99,31 @@ TEST(Codec, RejectionsLeaveTheOutputUntouched) {
   EXPECT_EQ(ctr, 7);
 }
 
+TEST(Codec, ClassicFramesWithFdOnlyFlagsAreBadFormat) {
+  // Found by tests/fuzz (codec): a classic frame with BRS or ESI set (flags only CAN FD has; is_well_formed()
+  // refuses such a frame) was decoded as valid. It is a classic/FD mismatch: bad_format, output untouched.
+  CanFrame cmd, att, st;
+  ASSERT_EQ(encode(ActuatorCommand{2, 0.1, false}, 1, cmd), Status::ok);
+  ASSERT_EQ(encode(SensorAttitude{0.1, 0.2, 0.3, false}, 1, att), Status::ok);
+  ASSERT_EQ(encode(FirmwareStatus{}, 1, st), Status::ok);
+  for (int flag = 0; flag < 2; ++flag) {
+    CanFrame a = cmd, b = att, c = st;
+    for (CanFrame* f : {&a, &b, &c}) (flag == 0 ? f->brs : f->esi) = true;
+    ActuatorCommand m{4, 9.0, true};
+    SensorAttitude s{1.0, 1.0, 1.0, true};
+    FirmwareStatus fs{Status::io_error, 3, 4, 5};
+    std::uint8_t ctr = 7;
+    EXPECT_FALSE(svfc::hal::is_well_formed(a));
+    EXPECT_EQ(decode(a, m, ctr), Status::bad_format) << flag;
+    EXPECT_EQ(decode(b, s, ctr), Status::bad_format) << flag;
+    EXPECT_EQ(decode(c, fs, ctr), Status::bad_format) << flag;
+    EXPECT_EQ(m.deflection_rad, 9.0);
+    EXPECT_EQ(s.phi_rad, 1.0);
+    EXPECT_EQ(fs.mode, 3);
+    EXPECT_EQ(ctr, 7);
+  }
+}
+
 TEST(Codec, SensorsSaturateAndFlag) {
   CanFrame f;
   ASSERT_EQ(encode(SensorRates{1.0, -40.0, 0.0005, false}, 1, f), Status::ok);

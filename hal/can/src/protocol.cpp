@@ -47,10 +47,11 @@ void seal(CanFrame& f, std::uint8_t counter, std::uint8_t flags) noexcept {
   f.data[0] = frame_crc(f);
 }
 
-/// The checks every frame of this protocol passes, in order: a classic base data frame, the expected ID and
-/// length, the CRC, and no reserved flag bit set (`allowed_flags` are the flag bits this frame may carry).
+/// The checks every frame of this protocol passes, in order: a classic base data frame (BRS and ESI exist in
+/// CAN FD only: on a classic frame they are a classic/FD mismatch), the expected ID and length, the CRC, and
+/// no reserved flag bit set (`allowed_flags` are the flag bits this frame may carry).
 Status verify(const CanFrame& f, std::uint32_t id, std::uint8_t len, std::uint8_t allowed_flags) noexcept {
-  if (f.error || f.extended || f.rtr || f.fd) return Status::bad_format;
+  if (f.error || f.extended || f.rtr || f.fd || f.brs || f.esi) return Status::bad_format;
   if (f.id != id) return Status::unknown_id;
   if (f.len != len) return Status::bad_length;
   if (f.data[0] != frame_crc(f)) return Status::bad_crc;

@@ -97,7 +97,8 @@ struct FirmwareStatus {
 [[nodiscard]] Status encode(const FirmwareStatus& m, std::uint8_t counter, CanFrame& out) noexcept;
 
 // Decoders: on success fill `m` and `counter`; on failure `m` is untouched and the Status says exactly why,
-// checked in this order: bad_format (error frame, extended ID, remote request or CAN FD), unknown_id,
+// checked in this order: bad_format (error frame, extended ID, remote request, CAN FD, or the FD-only BRS or
+// ESI flag on a classic frame), unknown_id,
 // bad_length, bad_crc, reserved_bits (a flag bit the frame does not define is set), then the values:
 // value_not_available (raw 0x8000), out_of_range (FC_STATUS: a status byte that is no svfc::Status).
 // The alive counter is the receiver's to check (SequenceCheck). O(len).
