@@ -102,6 +102,31 @@ TEST(ControlNode, CommandsNeverLeaveTravel) {
   EXPECT_NEAR(std::abs(node.last_result().u_rad(1)), 0.436, 1e-12);
 }
 
+TEST(ControlNode, TheSafeCommandStaysWithinTravel) {
+  // Found by tests/fuzz (control_node): node.safe_command_rad beyond limits.travel_rad (both in their keys'
+  // ranges, and check() relates them not) went out on entering failsafe as configured, beyond the travel.
+  Rig rig;
+  core::ControllerConfig cfg{};
+  cfg.limits.travel_rad = {0.1, 0.2, 0.2, 0.2, 0.05};
+  NodeConfig nc;
+  nc.failsafe_steps = 5;
+  nc.safe_command_rad = {0.5, -0.3, 0.1, 0.0, -32.0};
+  ControlNode<float> node(cfg, nc, *rig.fw);
+  bool failsafe = false;
+  for (std::uint64_t k = 0; k < 10 && !failsafe; ++k) failsafe = node.step(k).status == Status::failsafe;
+  ASSERT_TRUE(failsafe) << "no samples: failsafe after failsafe_steps";
+  const double expected[5] = {0.1, -0.2, 0.1, 0.0, -0.05};
+  int seen = 0;
+  for (hal::CanFrame f; rig.sim->receive(f) == Status::ok;) {
+    can::ActuatorCommand c;
+    std::uint8_t k = 0;
+    if (can::decode(f, c, k) != Status::ok) continue;
+    ++seen;
+    EXPECT_NEAR(c.deflection_rad, expected[c.index], 0.5e-3) << "actuator " << int{c.index};
+  }
+  EXPECT_EQ(seen, 5);
+}
+
 TEST(ControlNode, StaleSamplesHoldAndMalformedFramesAreCounted) {
   Rig rig;
   NodeConfig nc;

@@ -9,13 +9,15 @@
 //   degraded  no fresh sample (older than sensor_timeout_steps, Status::sample_stale) or a controller that
 //             refused the sample (its status): the last command is held and kept alive.
 //   failsafe  degraded for failsafe_steps in a row (or no valid sample since start-up for that long): the
-//             node sends the configured safe command once (Status::failsafe), then sends no command and
-//             no keepalive at all, so the actuators' own timeouts fire too. Status frames continue.
+//             node sends the configured safe command once (Status::failsafe; clamped to the travel, like
+//             every command), then sends no command and no keepalive at all, so the actuators' own
+//             timeouts fire too. Status frames continue.
 //   recovery  the first fresh sample the controller accepts after failsafe restarts the controller (its
 //             observer and trigger state are stale) and returns to normal; that step is an event.
 // The caller owns the clock and the bus; no heap, no exceptions, O(frames pending) per call.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <numbers>
@@ -46,7 +48,8 @@ struct NodeConfig {
   std::uint32_t status_steps = 100;         ///< Status frame period (100 ms at 1 kHz).
   std::uint32_t sensor_timeout_steps = 20;  ///< Older samples are not used; the command is held (degraded).
   std::uint32_t failsafe_steps = 100;       ///< Degraded this long: failsafe (100 ms at 1 kHz).
-  std::array<double, hal::can::kActuatorCount> safe_command_rad{};  ///< Sent once on entering failsafe.
+  /// Sent once on entering failsafe, clamped to the controller's limits.travel_rad.
+  std::array<double, hal::can::kActuatorCount> safe_command_rad{};
 };
 
 /// What one control step did.
@@ -80,7 +83,13 @@ template <typename T> class ControlNode {
         bus_(bus),
         reference_(reference),
         dt_s_(cfg.dt_s),
-        trigger_enabled_(cfg.trigger_enabled) {}
+        trigger_enabled_(cfg.trigger_enabled) {
+    // No command leaves the node outside the actuators' travel, the safe command neither.
+    for (std::size_t i = 0; i < hal::can::kActuatorCount; ++i) {
+      const double travel = cfg.limits.travel_rad[i];
+      node_.safe_command_rad[i] = std::clamp(node_.safe_command_rad[i], -travel, travel);
+    }
+  }
 
   /// Follow a reference table (see ReferenceGenerator::set_table); the storage must outlive the node.
   void set_reference_table(const core::ReferenceRow* rows, std::size_t n) noexcept { reference_.set_table(rows, n); }
