@@ -46,6 +46,10 @@ svfc_test(closed_loop_tests LABEL closed_loop
   SOURCES sim_host/closed_loop_test.cpp
   LIBS svsim_runners svsim_app)
 
+svfc_test(flight_tests LABEL closed_loop
+  SOURCES sim_host/flight_test.cpp
+  LIBS svsim_runners svsim_scenarios)
+
 svfc_test(campaign_tests LABEL closed_loop
   SOURCES sim_host/campaign_test.cpp
   LIBS svsim_campaign)

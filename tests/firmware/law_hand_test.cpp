@@ -2,6 +2,7 @@
 // The control law, the observer and one whole Controller::step against values worked out independently of
 // the code under test: hand arithmetic (intermediate numbers in the comments, evaluated with 30-digit
 // arithmetic), MODEL.md's formulas written out again here, and closed-loop bounds derived analytically.
+#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include <cmath>

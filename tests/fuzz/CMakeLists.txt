@@ -55,6 +55,11 @@ if(NOT SVFC_FUZZ)
   target_compile_definitions(svfc_fuzz_corpus PRIVATE SVFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(svfc_fuzz_corpus PRIVATE svfc::can_protocol svsim_config)
   svfc_warnings(svfc_fuzz_corpus)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12 at -O3 reports impossible std::string overlaps in the corpus writer's string building
+    # (-Wrestrict false positives, GCC bug 105329); the program is a test tool, not product code.
+    target_compile_options(svfc_fuzz_corpus PRIVATE -Wno-restrict)
+  endif()
   add_test(NAME fuzz_corpus_current
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/corpus_current.sh $<TARGET_FILE:svfc_fuzz_corpus>)
   set_tests_properties(fuzz_corpus_current PROPERTIES LABELS unit)

@@ -26,7 +26,10 @@ inline std::string dump(const cfg::FirmwareConfig& c) {
 inline bool names_something(const cfg::Error& e, std::string_view text) {
   if (e.reason.empty()) return false;
   if (!e.key.empty() || !e.where.empty()) return true;
-  return e.reason.find("'" + std::string(text) + "'") != std::string::npos;
+  std::string in_quotes(1, '\'');  // built by appending: GCC 12 warns falsely on "'" + std::string&&
+  in_quotes.append(text);
+  in_quotes += '\'';
+  return e.reason.find(in_quotes) != std::string::npos;
 }
 
 inline std::string quoted(std::string_view text) {
@@ -62,7 +65,10 @@ inline void sim_set(svsim::SimConfig& c, std::string_view line) {
     svsim::apply_assignment(c, line);
   } catch (const svsim::ConfigError& e) {
     const std::string m = e.what();
-    FUZZ_CHECK(m.find("key '") != std::string::npos || m.find("'" + std::string(line) + "'") != std::string::npos ||
+    std::string in_quotes(1, '\'');  // built by appending: GCC 12 warns falsely on "'" + std::string&&
+    in_quotes.append(line);
+    in_quotes += '\'';
+    FUZZ_CHECK(m.find("key '") != std::string::npos || m.find(in_quotes) != std::string::npos ||
                    m.find(".toml:") != std::string::npos,
                "the error for " + quoted(line) + " names nothing: " + quoted(m));
   }

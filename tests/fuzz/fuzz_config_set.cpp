@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Fuzz target: the configuration keys as the command lines give them (svfc --set and svsim --set
-// KEY=VALUE): each line of the input (up to a newline or a NUL) is one assignment, applied in order through the firmware's registry
-// (config::Registry::apply_assignment) and through the simulator's (svsim::apply_assignment). Invariants:
+// KEY=VALUE): each line of the input (up to a newline or a NUL) is one assignment, applied in order through the
+// firmware's registry (config::Registry::apply_assignment) and through the simulator's (svsim::apply_assignment).
+// Invariants:
 //   - no sanitizer report, no crash, no assertion; the simulator throws nothing but ConfigError;
 //   - every refusal names something (the key, or the refused text quoted) and leaves the configuration
 //     unchanged (a key parses its value completely before it assigns);

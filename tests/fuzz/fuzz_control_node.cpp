@@ -51,7 +51,10 @@ const std::vector<cfg::Assignment>& flyable_profile() {
 
 std::string join(const std::array<double, 5>& v) {
   std::string s;
-  for (double x : v) s += (s.empty() ? "" : ",") + cfg::format_number(x);
+  for (double x : v) {
+    if (!s.empty()) s += ',';
+    s += cfg::format_number(x);
+  }
   return s;
 }
 

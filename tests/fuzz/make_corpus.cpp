@@ -48,7 +48,9 @@ void write(const std::string& target, const std::string& name, const std::string
 
 std::string read(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  std::ostringstream os;  // (not istreambuf_iterator: GCC 12 -O3 warns falsely of a null dereference there)
+  os << in.rdbuf();
+  return os.str();
 }
 
 void u8(Bytes& b, unsigned v) { b.push_back(static_cast<std::uint8_t>(v)); }

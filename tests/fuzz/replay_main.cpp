@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -31,7 +32,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "replay: cannot read %s\n", p.c_str());
       return 1;
     }
-    const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ostringstream os;  // (not istreambuf_iterator: GCC 12 -O3 warns falsely of a null dereference there)
+    os << in.rdbuf();
+    const std::string bytes = os.str();
     (void)LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
   }
   std::printf("replay: %zu inputs, no invariant broken\n", files.size());

@@ -201,9 +201,8 @@ template <typename T> class Controller {
     servo_.reset();
     governor_.reset();
     heave_.reset();
-    sent_once_ = false;  // no slew limit from a command that is forgotten (held_ is zero now)
+    sent_once_ = false;  // the next command slews from neutral (held_ is zero now)
     since_send_ = 0;
-    sent_once_ = false;
     held_ = StepResult<T>{};
   }
 
@@ -301,14 +300,16 @@ template <typename T> class Controller {
     return u_c;
   }
 
-  /// The limits every command obeys: its change since the last send within slew x dt per period elapsed
-  /// (from the second command on), then travel.
+  /// The limits every command obeys: its change since the last send within slew x dt per period elapsed,
+  /// then travel. The first command after start-up or reset() moves from neutral (held_ is zero then) by one
+  /// period's slew at most: the actuators start at neutral and return there when the firmware falls silent
+  /// (their timeout), so neutral is where they are when the firmware (re)starts commanding.
   Vec5<T> limited(const Vec5<T>& u, bool rate) const noexcept {
     Vec5<T> out;
-    const T periods = T(since_send_);
+    const T periods = sent_once_ ? T(since_send_) : T(1);
     for (Eigen::Index i = 0; i < 5; ++i) {
       T x = u(i);
-      if (sent_once_ && !rate_unbounded_) {
+      if (!rate_unbounded_) {
         const T lim = slew_step_(i) * periods;
         if (rate || x - held_.u_rad(i) > lim || held_.u_rad(i) - x > lim) {
           x = std::clamp(x, held_.u_rad(i) - lim, held_.u_rad(i) + lim);

@@ -60,7 +60,9 @@ template <typename T> class SinusoidReference {
     // sc[c.base] is always written before it is read (the constructor sets base < i only for a moving
     // axis); GCC cannot see that through the run-time index, and zero-filling costs 20 instructions a step.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // clang has no such warning (and would warn about the unknown name)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
     [[maybe_unused]] model::SinCos<T> sc[3];
     for (std::size_t i = 0; i < 3; ++i) {
       const SinusoidAxis& a = axes_[i];

@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Flight with real actuators (docs/flight.md): the firmware's commands stay inside the actuators' travel and
+// slew on every step of every scenario, the observer sees the control that was really applied (no windup),
+// and the paper's profile is exactly the defaults.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "svsim/runners/closed_loop.hpp"
+
+namespace svsim {
+namespace {
+
+using Settings = std::vector<std::pair<std::string, std::string>>;
+
+SimConfig flyable(const Scenario& sc, const Settings& sets = {}) {
+  SimConfig c{};
+  apply_scenario(c, sc);
+  apply_profile(c, "flyable");
+  apply_setting(c, "actuator.model", "servo");
+  for (const auto& [k, v] : sets) apply_setting(c, k, v);
+  finalize(c);
+  return c;
+}
+
+TEST(Profiles, PaperIsExactlyTheDefaults) {
+  // profiles/paper.toml writes the defaults out; selecting it must change no key at all.
+  SimConfig defaults{}, paper{};
+  apply_profile(paper, "paper");
+  for (const ConfigKey& k : list_keys()) {
+    EXPECT_EQ(get_setting(paper, k.key), get_setting(defaults, k.key)) << k.key;
+  }
+}
+
+TEST(Profiles, TheFlyableFirmwareKnowsTheServoItCommands) {
+  // The flyable profile's limits.* and servo_model.* are the simulator's servo model (actuator.*): the
+  // firmware commands within the travel and slew the plant has, and models its lag.
+  SimConfig c{};
+  apply_profile(c, "flyable");
+  const std::string cav = get_setting(c, "actuator.cavitator.travel_rad"),
+                    fin = get_setting(c, "actuator.fin.travel_rad");
+  EXPECT_EQ(get_setting(c, "limits.travel_rad"), cav + "," + fin + "," + fin + "," + fin + "," + fin);
+  const std::string slew = get_setting(c, "actuator.fin.slew_rad_s");
+  EXPECT_EQ(get_setting(c, "actuator.cavitator.slew_rad_s"), slew);
+  EXPECT_EQ(get_setting(c, "limits.slew_rad_s"), slew + "," + slew + "," + slew + "," + slew + "," + slew);
+  const std::string lag = get_setting(c, "actuator.fin.lag_s");
+  EXPECT_EQ(get_setting(c, "servo_model.lag_s"), lag + "," + lag + "," + lag + "," + lag + "," + lag);
+}
+
+/// Every step: |u| <= travel for the command the firmware puts in force and for the simulated servo's
+/// deflection; every send (an event): |u - u_last_sent| <= slew x dt x (periods since the last send), the
+/// first send counted from neutral (where the actuators start) one period earlier. Between sends the command
+/// is held, so the command's rate over any interval stays within the slew limit. The 1e-9 relative slack is
+/// the rounding of the clamp itself (the bound is computed in double and the command clamped exactly to it).
+void expect_inside_limits(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions& opt,
+                          bool may_diverge = false) {
+  const Vec5 travel = Eigen::Map<const Vec5>(cfg.firmware.controller.limits.travel_rad.data());
+  const Vec5 slew = Eigen::Map<const Vec5>(cfg.firmware.controller.limits.slew_rad_s.data());
+  const double dt = cfg.firmware.controller.dt_s;
+  Vec5 sent = Vec5::Zero(), held = Vec5::Zero();  // the actuators start at neutral
+  long steps = 0, last_send = -1, over_travel = 0, over_slew = 0, held_changed = 0;
+  double peak_ratio = 0.0;
+  const auto check = [&](const StepRecord& r) {
+    for (int i = 0; i < 5; ++i) {
+      if (std::abs(r.u_cmd_rad(i)) > travel(i) * (1 + 1e-9)) ++over_travel;
+      if (std::abs(r.u_applied_rad(i)) > travel(i) * (1 + 1e-9)) ++over_travel;
+      peak_ratio = std::max(peak_ratio, std::abs(r.u_cmd_rad(i)) / travel(i));
+      const double periods = static_cast<double>(steps - last_send);
+      if (r.event && std::abs(r.u_cmd_rad(i) - sent(i)) > slew(i) * dt * periods * (1 + 1e-9)) {
+        if (over_slew == 0) {
+          ADD_FAILURE() << "first slew violation at t = " << r.t_s << " s, actuator " << i << ": " << sent(i) << " -> "
+                        << r.u_cmd_rad(i) << " after " << periods << " periods (bound " << slew(i) * dt * periods
+                        << " rad)";
+        }
+        ++over_slew;
+      }
+    }
+    if (!r.event && r.u_cmd_rad != held) ++held_changed;  // between sends the command in force is held
+    if (r.event) {
+      sent = r.u_cmd_rad;
+      last_send = steps;
+    }
+    held = r.u_cmd_rad;
+    ++steps;
+  };
+  try {
+    (void)run_closed_loop(cfg, sc, opt, check);
+  } catch (const DivergenceError&) {
+    if (!may_diverge) throw;
+  }
+  EXPECT_GT(steps, 100);
+  EXPECT_EQ(over_travel, 0) << sc.name;
+  EXPECT_EQ(over_slew, 0) << sc.name;
+  EXPECT_EQ(held_changed, 0) << sc.name;
+  EXPECT_GT(peak_ratio, 0.0);
+}
+
+class FlyableScenario : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FlyableScenario, EveryCommandInsideTravelAndSlewAndNoDivergence) {
+  const Scenario& sc = find_scenario(GetParam());
+  expect_inside_limits(flyable(sc), sc, ClosedLoopOptions{});  // a DivergenceError fails the test
+}
+
+INSTANTIATE_TEST_SUITE_P(AllScenarios, FlyableScenario,
+                         ::testing::Values("paper-4.1", "paper-4.2-case1", "paper-4.2-case2", "pitch-sine",
+                                           "pitch-sine-dist", "roll-step", "roll-step-dist"),
+                         [](const ::testing::TestParamInfo<const char*>& p) {
+                           std::string n = p.param;
+                           for (char& ch : n) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+                           return n;
+                         });
+
+TEST(Flight, ThePapersGainsWithLimitsConfiguredStillNeverCommandOutsideThem) {
+  // The paper's law demands hundreds of degrees with the servo (issue 13); with limits.* set the firmware
+  // clamps every command, even while the loop is lost (it diverges: the steps before are checked).
+  const Scenario& sc = find_scenario("paper-4.1");
+  SimConfig c{};
+  apply_scenario(c, sc);
+  apply_setting(c, "actuator.model", "servo");
+  apply_setting(c, "limits.travel_rad", "0.349,0.436,0.436,0.436,0.436");
+  apply_setting(c, "limits.slew_rad_s", "10.5,10.5,10.5,10.5,10.5");
+  finalize(c);
+  ClosedLoopOptions opt;
+  opt.duration_s = 3.0;
+  expect_inside_limits(c, sc, opt, /*may_diverge=*/true);
+}
+
+TEST(Flight, TheObserverSeesTheAppliedControlNotTheDemand) {
+  // roll-step-dist, flyable, servo. With the servo's 20 ms lag the applied acceleration trails the demanded
+  // eta; an observer fed with eta books the difference as disturbance. Measured observer RMS error after
+  // 1 s (roll): 0.0081 (observer.input = applied) against 0.2148 (eta), 26x; the bound asks for 3x.
+  const Scenario& sc = find_scenario("roll-step-dist");
+  const RunSummary applied = run_closed_loop(flyable(sc), sc, {});
+  const RunSummary eta = run_closed_loop(flyable(sc, {{"observer.input", "eta"}}), sc, {});
+  EXPECT_LT(3 * applied.observer_rms_error_after_1s(0), eta.observer_rms_error_after_1s(0));
+  EXPECT_LT(applied.observer_rms_error_after_1s(1), eta.observer_rms_error_after_1s(1));
+}
+
+TEST(Flight, UnderSaturationTheAppliedInputKeepsTheLoopWhereTheDemandWindsUp) {
+  // Fins limited to 0.1 rad (plant and firmware): the roll step saturates fins 2 and 4 (measured at travel on
+  // 72 % and 68 % of the steps). Fed with the demand, the observer winds up and the vehicle is lost (measured: diverges
+  // at 7.96 s); fed with the applied control it stays bounded for the 10 s.
+  const Scenario& sc = find_scenario("roll-step-dist");
+  const Settings tight = {{"actuator.fin.travel_rad", "0.1"}, {"limits.travel_rad", "0.349,0.1,0.1,0.1,0.1"}};
+  const RunSummary s = run_closed_loop(flyable(sc, tight), sc, {});
+  EXPECT_GT(s.time_at_travel.maxCoeff(), 0.1) << "the case must really saturate";
+  Settings wind = tight;
+  wind.emplace_back("observer.input", "eta");
+  EXPECT_THROW((void)run_closed_loop(flyable(sc, wind), sc, {}), DivergenceError);
+}
+
+}  // namespace
+}  // namespace svsim
