@@ -152,16 +152,21 @@ TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {
 
 TEST(Hil, RealtimeRunsAndReportsJitter) {
   REQUIRE_VCAN();
-  // The machinery, not the paper's transient: started on the reference (no 0.1 rad roll step asking for
-  // hundreds of rad/s^2) and attitude-only, the loop tolerates the timing of an emulated, shared CPU; from
-  // the paper's initial condition a few late commands in the first 50 ms can make the full plant diverge.
+  // From the scenario's own initial condition (roll 0.1 rad off the reference), full 6-DOF, the flyable
+  // profile with the servo model: the loop that is meant to fly must tolerate the timing of an emulated,
+  // shared CPU (late or skipped periods). The paper's gains cannot (hundreds of rad/s^2 in the first 50 ms;
+  // a few late commands there diverge the full plant), which is why the paper's case is not run here.
   const std::string d = dir("realtime");
-  ASSERT_EQ(cli({"svsim", "hil", "--timing", "realtime", "--duration", "1", "--initial-attitude", "0,0.1,0",
-                 "--dynamics", "attitude-only", "--firmware", kFirmware, "--out-dir", d, "--quiet"}),
+  ASSERT_EQ(cli({"svsim", "hil", "--timing", "realtime", "--scenario", "pitch-sine", "--profile", "flyable",
+                 "--actuator", "servo", "--duration", "2", "--firmware", kFirmware, "--out-dir", d, "--quiet"}),
             0);
   const nlohmann::json s = load(d + "/summary.json");
   EXPECT_GT(s["events"].get<int>(), 5);
-  EXPECT_EQ(s["steps"], 1000);
+  EXPECT_EQ(s["steps"], 2000);
+  // Still tracking after the transient: in process (svsim run, same case) the max error after 1 s is 5.8e-8
+  // (roll) and 5.2e-5 rad (pitch);
+  // 0.02 rad (1.1 deg) leaves room for late periods yet fails for a lost loop (tens of degrees).
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_LT(s["max_error_after_1s"][i].get<double>(), 0.02) << "axis " << i;
   const nlohmann::json& fw = s["can"]["realtime"]["firmware"];
   ASSERT_TRUE(fw.is_object()) << s.dump(2);
   EXPECT_GE(fw["wakeup_lateness_us"]["p99"].get<double>(), fw["wakeup_lateness_us"]["median"].get<double>());

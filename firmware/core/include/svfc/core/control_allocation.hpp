@@ -4,13 +4,15 @@
 //   Allocator         (allocation.hpp) the paper's u = B^+ v with B^+ = B^T (B B^T)^-1 over roll, pitch, yaw:
 //                     no limits; the reproduction profile (allocation.mode = exact).
 //   PrioritizedAllocation
-//                     the weighted minimum-norm inverse of the 3- or 4-row matrix (roll, pitch, yaw, heave),
-//                     served axis by axis in a configurable priority: each axis' contribution B^+_j v_j is
+//                     the (unweighted) minimum-norm inverse of the 3- or 4-row matrix (roll, pitch, yaw,
+//                     heave), served axis by axis in a configurable priority: each axis' contribution B^+_j v_j is
 //                     added whole if the running sum stays inside travel, or scaled by the largest factor in
 //                     [0, 1] that keeps it inside (closed form, per actuator). So when the demand cannot be
 //                     met, the first axes are served in full, the next ones as far as the remaining travel
-//                     allows, and the result never leaves travel. Cost: 4 axes x 5 actuators, no iteration,
-//                     no allocation; the pseudo-inverse is computed once at construction (double).
+//                     allows, and the result never leaves travel. Unlike PX4's sequential desaturation it does
+//                     not redistribute an axis' unmet part onto other actuators (no null-space search). Cost: 4 axes x
+//                     5 actuators, no iteration, no allocation; the pseudo-inverse is computed once at construction
+//                     (double).
 // Inputs are the "effective" inputs of the linear model: v_0 = sin(delta_c) for the cavitator (its force is
 // C1 sin(delta_c)), v_i = delta_fi for the fins, so the cavitator's travel limit is sin(travel_c).
 #pragma once
