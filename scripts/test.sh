@@ -2,7 +2,9 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Runs every test: installs what is missing, then for each preset its workflow preset (CMakePresets.json:
 # configure, build with warnings as errors, test with the preset's label filter):
-#   host-debug, host-asan   unit and closed-loop tests (host-asan: AddressSanitizer + UBSan)
+#   host-debug              unit tests (-O0)
+#   host-asan               unit and closed-loop tests under AddressSanitizer + UBSan (-O2)
+#   fuzz                    the libFuzzer targets (clang), each 10 s from its seed corpus
 #   host-release            builds the benchmarks, svsim and svfc; then the test preset hil runs the
 #                           host-in-the-loop tests over real SocketCAN vcan (inside the qemu VM of
 #                           scripts/vcan-vm.sh when this kernel has no CAN)
@@ -16,10 +18,12 @@ bash scripts/setup.sh all
 # Parallelism of the workflows' build and test steps (the presets leave it to these).
 export CMAKE_BUILD_PARALLEL_LEVEL=${CMAKE_BUILD_PARALLEL_LEVEL:-$(nproc)}
 export CTEST_PARALLEL_LEVEL=${CTEST_PARALLEL_LEVEL:-$(nproc)}
-for preset in host-debug host-asan; do
-  echo "=== preset $preset: configure, build, unit and closed-loop tests"
-  cmake --workflow --preset "$preset"
-done
+echo "=== preset host-debug: configure, build, unit tests"
+cmake --workflow --preset host-debug
+echo "=== preset host-asan: configure, build, unit and closed-loop tests under ASan + UBSan"
+cmake --workflow --preset host-asan
+echo "=== preset fuzz: libFuzzer targets (clang-14, ASan + UBSan), 10 s each from the seed corpora"
+cmake --workflow --preset fuzz
 echo "=== preset host-release: build (benchmarks, svsim, svfc), host-in-the-loop tests over vcan"
 cmake --workflow --preset host-release
 bash scripts/vcan-vm.sh -- ctest --preset hil
