@@ -57,7 +57,7 @@ add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_c
 set_tests_properties(sweep_cli PROPERTIES LABELS closed_loop)
 
 svfc_test(hal_tests LABEL unit
-  SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp
+  SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp hal/dbc_values_test.cpp
   LIBS svfc::can_protocol svfc_hal_inprocess)
 target_compile_definitions(hal_tests PRIVATE SVFC_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/svfc.dbc")
 
