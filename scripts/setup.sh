@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
 # Installs the Debian 12 packages the project needs, only those missing (idempotent).
-# Usage: scripts/setup.sh [host|vm|cross|all]   (default: host)
+# Usage: scripts/setup.sh [host|vm|cross|slurm|all]   (default: host)
 set -euo pipefail
 what="${1:-host}"
 host_pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libgtest-dev libgmock-dev libmbedtls-dev
@@ -10,12 +10,15 @@ host_pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libgtest-d
 vm_pkgs=(qemu-system-x86 qemu-utils linux-image-amd64 busybox-static can-utils iproute2 cpio xz-utils kmod)
 cross_pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
             g++-aarch64-linux-gnu qemu-user-static)
+# A one-node Slurm cluster for tests/scripts/slurm_test.sh (controller, node daemon, client commands, munge).
+slurm_pkgs=(slurmctld slurmd slurm-client munge)
 case "$what" in
   host) pkgs=("${host_pkgs[@]}") ;;
   vm) pkgs=("${vm_pkgs[@]}") ;;
   cross) pkgs=("${cross_pkgs[@]}") ;;
-  all) pkgs=("${host_pkgs[@]}" "${vm_pkgs[@]}" "${cross_pkgs[@]}") ;;
-  *) echo "setup: unknown set '$what' (host|vm|cross|all)" >&2; exit 2 ;;
+  slurm) pkgs=("${slurm_pkgs[@]}") ;;
+  all) pkgs=("${host_pkgs[@]}" "${vm_pkgs[@]}" "${cross_pkgs[@]}" "${slurm_pkgs[@]}") ;;
+  *) echo "setup: unknown set '$what' (host|vm|cross|slurm|all)" >&2; exit 2 ;;
 esac
 missing=()
 for p in "${pkgs[@]}"; do

@@ -5,7 +5,9 @@
 #   host-debug, host-asan   unit and closed-loop tests (host-asan: AddressSanitizer + UBSan)
 #   host-release            builds the benchmarks, svsim and svfc; then the test preset hil runs the
 #                           host-in-the-loop tests over real SocketCAN vcan (inside the qemu VM of
-#                           scripts/vcan-vm.sh when this kernel has no CAN)
+#                           scripts/vcan-vm.sh when this kernel has no CAN); with its svsim,
+#                           tests/scripts/slurm_test.sh runs a campaign on a one-node Slurm cluster it
+#                           starts (as root)
 #   cortex-m7               bare-metal images (sizes printed, heap/exceptions rejected by the linker), the
 #                           self-test under qemu-system-arm -M mps2-an500, instructions per control step
 #   aarch64                 svfc, the HAL and the unit tests cross-built, run under qemu-aarch64-static
@@ -22,6 +24,8 @@ for preset in host-debug host-asan; do
 done
 echo "=== preset host-release: build (benchmarks, svsim, svfc), host-in-the-loop tests over vcan"
 cmake --workflow --preset host-release
+echo "=== Slurm: one-node cluster (munged, slurmctld, slurmd), a campaign as a job array, merged = local run"
+bash tests/scripts/slurm_test.sh build/host-release/sim_host/svsim
 bash scripts/vcan-vm.sh -- ctest --preset hil
 echo "=== preset cortex-m7: images, sizes, self-test and instruction count under qemu-system-arm"
 cmake --workflow --preset cortex-m7

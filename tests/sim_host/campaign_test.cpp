@@ -153,6 +153,12 @@ TEST(Campaign, MergedShardsEqualTheSingleMachineRunRowForRow) {
   // A shard given twice is refused, not silently doubled.
   parts.push_back(parts[0]);
   EXPECT_THROW(merge_campaigns(parts, temp_path("bad.csv")), ConfigError);
+  // A shard left out is refused too (its runs would be holes in the merged file), and nothing is written.
+  parts.pop_back();
+  parts.erase(parts.begin() + 2);
+  const std::string holes = temp_path("holes.csv");
+  EXPECT_THROW(merge_campaigns(parts, holes), ConfigError);
+  EXPECT_FALSE(std::filesystem::exists(holes));
 }
 
 TEST(Campaign, AnInterruptedCampaignResumesToTheSameRows) {

@@ -484,6 +484,12 @@ void merge_campaigns(const std::vector<std::string>& inputs, const std::string& 
   for (std::size_t i = 1; i < rows.size(); ++i) {
     if (rows[i].index == rows[i - 1].index) bad("merge: run " + std::to_string(rows[i].index) + " appears twice");
   }
+  // Runs are numbered from 0 without holes: a hole is a shard not given, or one that has not finished.
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (rows[i].index != static_cast<long>(i)) {
+      bad("merge: run " + std::to_string(i) + " is missing (a shard not given, or not finished)");
+    }
+  }
   std::ofstream out(out_path, std::ios::trunc);
   if (!out) bad("merge: cannot write '" + out_path + "'");
   out << header << '\n';
