@@ -51,6 +51,8 @@ svfc_test(campaign_tests LABEL closed_loop
   LIBS svsim_campaign)
 add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_cli_test.sh $<TARGET_FILE:svsim>)
 set_tests_properties(sweep_cli PROPERTIES LABELS closed_loop)
+add_test(NAME campaign_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/campaign_report_test.sh $<TARGET_FILE:svsim>)
+set_tests_properties(campaign_report PROPERTIES LABELS closed_loop)
 
 svfc_test(hal_tests LABEL unit
   SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp
