@@ -5,6 +5,7 @@
 // X1_dot = H omega). None of the expected values comes from the code under test.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core
 #include <cmath>
 
 #include "svfc/model/kinematics.hpp"

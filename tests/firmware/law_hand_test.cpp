@@ -4,6 +4,7 @@
 // arithmetic), MODEL.md's formulas written out again here, and closed-loop bounds derived analytically.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core
 #include <cmath>
 
 #include "svfc/core/controller.hpp"
