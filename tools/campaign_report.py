@@ -136,7 +136,7 @@ def fifths(x, fails):
 def main():
     a = parse_args()
     header, rows, swept = read_campaign(a.csv)
-    out_dir = a.out_dir or (os.path.dirname(os.path.abspath(a.csv)))
+    out_dir = a.out_dir or os.path.dirname(a.csv) or "."
     png_name = a.png or (os.path.splitext(os.path.basename(a.csv))[0] + ".png")
     title = a.title or os.path.basename(a.csv)
 
