@@ -37,7 +37,7 @@ resume=0 wait=1 merge_only=0 check=1
 extra_sbatch=()
 sweep_args=()
 
-usage() { sed -n '5,30p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '3,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 bad() {
   echo "slurm-sweep: $*" >&2
   exit 2
@@ -138,6 +138,7 @@ out_dir=$(cd "$out_dir" && pwd)
 
 if ((!merge_only && ${#todo[@]})); then
   batch="$out_dir/slurm-sweep.sbatch"
+  # shellcheck disable=SC2016  # the batch script's own variables, expanded when the task runs
   {
     echo '#!/bin/bash'
     echo '# Written by scripts/slurm-sweep.sh: task K of the array runs shard K.'
@@ -150,8 +151,8 @@ if ((!merge_only && ${#todo[@]})); then
     echo 'extra=()'
     echo '[[ $resume == 1 && -e $dir/shard-$k-of-$shards.csv ]] && extra+=(--resume)'
     echo 'echo "shard $k/$shards on $(hostname -s), ${SLURM_CPUS_PER_TASK:-1} CPUs"'
-    echo '"$svsim" sweep "${args[@]}" --shard "$k/$shards" --jobs "${SLURM_CPUS_PER_TASK:-1}" \'
-    echo '  --out "$dir/shard-$k-of-$shards.csv" "${extra[@]}"'
+    echo 'out="$dir/shard-$k-of-$shards.csv"'
+    echo '"$svsim" sweep "${args[@]}" --shard "$k/$shards" --jobs "${SLURM_CPUS_PER_TASK:-1}" --out "$out" "${extra[@]}"'
     echo 'touch "$dir/shard-$k-of-$shards.done"'
   } >"$batch"
   array=$(IFS=,; echo "${todo[*]}")

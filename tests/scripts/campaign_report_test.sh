@@ -38,6 +38,7 @@ set +e
 /usr/bin/python3 "$repo/tools/campaign_report.py" c.csv --no-such-option --out-dir refused >/dev/null 2>err.txt
 rc=$?
 set -e
-[[ $rc -eq 2 ]] && grep -q -- "--no-such-option" err.txt && [[ ! -e refused ]] ||
-  { echo "FAIL: bad option: exit $rc"; cat err.txt; exit 1; }
+if [[ $rc -ne 2 ]] || ! grep -q -- "--no-such-option" err.txt || [[ -e refused ]]; then
+  echo "FAIL: bad option: exit $rc"; cat err.txt; exit 1
+fi
 echo "campaign report OK"

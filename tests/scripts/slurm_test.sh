@@ -27,8 +27,19 @@ start=$(date +%s)
 tmp=$(mktemp -d /tmp/svsim-slurm-test.XXXXXX)
 chmod 755 "$tmp"
 pids=()
+# Processes working in the temporary directory (a job's slurmstepd and its svsim run with --chdir there).
+in_tmp() {
+  local d c
+  for d in /proc/[0-9]*; do
+    c=$(readlink "$d/cwd" 2>/dev/null) || continue
+    [[ $c == "$tmp" || $c == "$tmp"/* ]] && echo "${d#/proc/}"
+  done
+  return 0
+}
 cleanup() {
-  local rc=$? p
+  local rc=$? p left
+  for _ in $(seq 1 50); do left=$(in_tmp); [[ -z $left ]] && break; sleep 0.1; done
+  for p in $left; do kill -TERM "$p" 2>/dev/null || true; done
   for ((i = ${#pids[@]} - 1; i >= 0; i--)); do
     p=${pids[i]}
     kill -TERM "$p" 2>/dev/null || continue
