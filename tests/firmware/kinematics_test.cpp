@@ -6,6 +6,7 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core
 #include <cmath>
 
 #include "svfc/model/kinematics.hpp"
