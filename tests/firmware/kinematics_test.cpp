@@ -3,7 +3,6 @@
 // finite difference of H along a trajectory of (phi, theta), H against MODEL.md's formula written here,
 // H^-1 H = I, R_be orthonormal with det +1, and H consistent with R_be (dR/dt = R [omega]x for
 // X1_dot = H omega). None of the expected values comes from the code under test.
-#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core

@@ -2,7 +2,6 @@
 // The control law, the observer and one whole Controller::step against values worked out independently of
 // the code under test: hand arithmetic (intermediate numbers in the comments, evaluated with 30-digit
 // arithmetic), MODEL.md's formulas written out again here, and closed-loop bounds derived analytically.
-#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core
