@@ -3,7 +3,10 @@
 // (keepalive), status frames, sample assembly and rejection of malformed frames.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdlib>
+#include <vector>
 
 #include "svfc/app/control_node.hpp"
 #include "svfc/hal/inprocess_bus.hpp"
@@ -162,6 +165,204 @@ TEST(ControlNode, StaleSamplesHoldAndMalformedFramesAreCounted) {
   // A good sample still goes through afterwards.
   rig.send_sample(0.05);
   EXPECT_TRUE(node.poll_bus());
+}
+
+/// Every frame of a drain, decoded: per actuator, the command (non-keepalive) and keepalive steps.
+struct PerActuator {
+  std::array<std::vector<std::uint64_t>, 5> command_at, keepalive_at;
+  std::array<double, 5> last_rad{};
+};
+void collect(Rig& rig, std::uint64_t k, PerActuator& pa) {
+  for (hal::CanFrame f; rig.sim->receive(f) == Status::ok;) {
+    can::ActuatorCommand c;
+    std::uint8_t ctr = 0;
+    if (can::decode(f, c, ctr) != Status::ok) continue;
+    (c.keepalive ? pa.keepalive_at : pa.command_at)[c.index].push_back(k);
+    pa.last_rad[c.index] = c.deflection_rad;
+  }
+}
+
+/// One step at k on a fresh sample (phi, theta), stamped at k.
+template <typename T>
+StepOutcome sampled_step(Rig& rig, ControlNode<T>& node, std::uint64_t k, double phi, double theta = 0.0) {
+  rig.send_sample(phi, theta);
+  EXPECT_TRUE(node.poll_bus()) << k;
+  node.stamp_sample(k);
+  return node.step(k);
+}
+
+/// a_et = g_et = 0: an event whenever tau moves at all, which with the observer running is every step.
+core::ControllerConfig every_step_events() {
+  core::ControllerConfig cfg{};
+  cfg.a_et = 0.0;
+  cfg.g_et = 0.0;
+  cfg.chi1 = 0.0111;  // chi1 is derived from g_et by default (0 here); keep the paper's value
+  return cfg;
+}
+
+// deadband_lsb = 65535 (65.5 rad, more than any command moves): the first event (k = 0) goes to all five, every
+// later event is skipped for every actuator, and each actuator is kept alive on its own schedule: with
+// keepalive_steps = 10, at k = 10, 20, ..., 90. Over k = 0..99: 5 command frames, 5 x 9 keepalives, and
+// 5 x (events - 1) deadband skips.
+TEST(ControlNodeDeadband, AHugeDeadbandLeavesOnlyTheFirstCommandAndKeepalives) {
+  Rig rig;
+  NodeConfig nc;
+  nc.keepalive_steps = 10;
+  nc.deadband_lsb = 65535;
+  ControlNode<double> node(every_step_events(), nc, *rig.fw);
+  PerActuator pa;
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    (void)sampled_step(rig, node, k, 0.001);
+    collect(rig, k, pa);
+  }
+  const std::vector<std::uint64_t> keep{10, 20, 30, 40, 50, 60, 70, 80, 90};
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(pa.command_at[i], (std::vector<std::uint64_t>{0})) << i;
+    EXPECT_EQ(pa.keepalive_at[i], keep) << i;
+    EXPECT_EQ(node.counters().command_frames_by_actuator[i], 1u) << i;
+    EXPECT_EQ(node.counters().keepalive_frames_by_actuator[i], 9u) << i;
+  }
+  ASSERT_GT(node.counters().events, 50u) << "the configuration must give events on most steps";
+  EXPECT_EQ(node.counters().actuator_frames, 5u);
+  EXPECT_EQ(node.counters().deadband_skips, 5 * (node.counters().events - 1));
+}
+
+// deadband_lsb = 0 restores "all five on every event": command frames = 5 x events, and no keepalive while
+// the events come at least every keepalive_steps.
+TEST(ControlNodeDeadband, ZeroDeadbandSendsEveryActuatorOnEveryEvent) {
+  Rig rig;
+  NodeConfig nc;
+  nc.keepalive_steps = 10;
+  nc.deadband_lsb = 0;
+  ControlNode<double> node(every_step_events(), nc, *rig.fw);
+  std::uint64_t events = 0;
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    const StepOutcome out = sampled_step(rig, node, k, 0.001);
+    if (out.event) {
+      ++events;
+      EXPECT_EQ(out.actuator_mask, 0x1F) << k;
+    }
+    (void)rig.drain();
+  }
+  EXPECT_EQ(node.counters().actuator_frames, 5 * events);
+  EXPECT_EQ(node.counters().deadband_skips, 0u);
+}
+
+// The periodic baseline (trigger disabled): every actuator every step whatever the deadband, so 5 x 50 command
+// frames in 50 steps and never a keepalive.
+TEST(ControlNodeDeadband, ThePeriodicBaselineSendsEveryActuatorEveryStep) {
+  Rig rig;
+  core::ControllerConfig cfg{};
+  cfg.trigger_enabled = false;
+  NodeConfig nc;
+  nc.deadband_lsb = 65535;
+  nc.keepalive_steps = 3;
+  ControlNode<double> node(cfg, nc, *rig.fw);
+  PerActuator pa;
+  for (std::uint64_t k = 0; k < 50; ++k) {
+    EXPECT_EQ(sampled_step(rig, node, k, 0.001).actuator_mask, 0x1F) << k;
+    collect(rig, k, pa);
+  }
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(pa.command_at[i].size(), 50u) << i;
+    EXPECT_TRUE(pa.keepalive_at[i].empty()) << i;
+  }
+  EXPECT_EQ(node.counters().actuator_frames, 250u);
+}
+
+// A hand-worked sequence on the node's own commands: each step the test quantises the controller's command
+// u (round(u / 1 mrad), std::lround, not the codec) and applies the rule by hand: on an event, actuator i gets
+// a frame when |q_i - q_sent_i| >= D (D = 2 LSB); otherwise a keepalive when it has been silent for
+// keepalive_steps (7). A moving attitude sample (phi ramping 0.2 mrad per step, theta a slower ramp) makes the
+// actuators change at different steps. The decoded frames must be exactly those, with the value the rule says
+// each actuator holds.
+TEST(ControlNodeDeadband, PerActuatorFramesFollowTheRuleStepByStep) {
+  Rig rig;
+  NodeConfig nc;
+  nc.keepalive_steps = 7;
+  nc.deadband_lsb = 2;
+  ControlNode<double> node(every_step_events(), nc, *rig.fw);
+  std::array<long, 5> q_sent{};
+  std::array<std::uint64_t, 5> last_tx{};
+  std::array<std::uint64_t, 5> want_cmd{}, want_keep{};
+  std::uint64_t skipped = 0;
+  bool first = true;
+  PerActuator pa;
+  for (std::uint64_t k = 0; k < 300; ++k) {
+    const StepOutcome out =
+        sampled_step(rig, node, k, 2e-4 * static_cast<double>(k % 100), 5e-5 * static_cast<double>(k));
+    ASSERT_EQ(out.status, Status::ok);
+    std::uint8_t mask = 0;
+    for (std::size_t i = 0; i < 5; ++i) {
+      const long q = std::lround(node.last_result().u_rad(static_cast<Eigen::Index>(i)) / 1e-3);
+      const bool send = out.event && (first || std::labs(q - q_sent[i]) >= 2);
+      if (out.event && !send) ++skipped;
+      if (send) {
+        q_sent[i] = q;
+        ++want_cmd[i];
+      } else if (k - last_tx[i] >= 7) {
+        ++want_keep[i];
+      } else {
+        continue;
+      }
+      last_tx[i] = k;
+      mask = static_cast<std::uint8_t>(mask | (1U << i));
+    }
+    if (out.event) first = false;
+    EXPECT_EQ(out.actuator_mask, mask) << "k=" << k;
+    collect(rig, k, pa);
+    for (std::size_t i = 0; i < 5; ++i) EXPECT_NEAR(pa.last_rad[i], 1e-3 * static_cast<double>(q_sent[i]), 1e-12);
+  }
+  std::uint64_t total = 0, keep_total = 0;
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(pa.command_at[i].size(), want_cmd[i]) << i;
+    EXPECT_EQ(pa.keepalive_at[i].size(), want_keep[i]) << i;
+    EXPECT_EQ(node.counters().command_frames_by_actuator[i], want_cmd[i]) << i;
+    EXPECT_EQ(node.counters().keepalive_frames_by_actuator[i], want_keep[i]) << i;
+    total += want_cmd[i];
+    keep_total += want_keep[i];
+  }
+  EXPECT_EQ(node.counters().deadband_skips, skipped);
+  // The sequence must exercise every branch: skips, sends that are not all five, and keepalives.
+  EXPECT_GT(skipped, 0u);
+  EXPECT_LT(total, 5 * node.counters().events);
+  EXPECT_GT(total, 5u);
+  EXPECT_GT(keep_total, 0u);
+}
+
+// Failsafe stays "the safe command once to all five, then silence", and the first command after recovery goes
+// to all five even when the deadband would skip it (the actuators have timed out to neutral meanwhile).
+// deadband 65535, failsafe_steps 5, sensor_timeout 0: samples at k = 0 and k = 20 only.
+//   k 0      first event: all five
+//   k 1..4   degraded (bad_for 1..4): keepalive_steps 3, so keepalives at k = 3 (all five)
+//   k 5      failsafe (bad_for 5): the safe command, all five
+//   k 6..19  nothing on the actuator IDs
+//   k 20     recovery: all five, not keepalive
+TEST(ControlNodeDeadband, FailsafeAndRecoveryAddressAllFive) {
+  Rig rig;
+  NodeConfig nc;
+  nc.keepalive_steps = 3;
+  nc.sensor_timeout_steps = 0;
+  nc.failsafe_steps = 5;
+  nc.deadband_lsb = 65535;
+  nc.safe_command_rad = {0.01, 0.02, 0.03, 0.04, 0.05};
+  ControlNode<double> node(every_step_events(), nc, *rig.fw);
+  PerActuator pa;
+  for (std::uint64_t k = 0; k <= 20; ++k) {
+    const StepOutcome out = k == 0 || k == 20 ? sampled_step(rig, node, k, 0.001) : node.step(k);
+    if (k == 5) {
+      EXPECT_EQ(out.status, Status::failsafe);
+      collect(rig, k, pa);
+      for (std::size_t i = 0; i < 5; ++i) EXPECT_NEAR(pa.last_rad[i], nc.safe_command_rad[i], 0.5e-3) << i;
+      continue;
+    }
+    collect(rig, k, pa);
+  }
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(pa.command_at[i], (std::vector<std::uint64_t>{0, 5, 20})) << i;
+    EXPECT_EQ(pa.keepalive_at[i], (std::vector<std::uint64_t>{3})) << i;
+  }
+  EXPECT_EQ(node.mode(), Mode::normal);
 }
 
 }  // namespace

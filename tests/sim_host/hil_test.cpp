@@ -62,10 +62,14 @@ TEST(Hil, LockstepMatchesTheInProcessRunExactly) {
   EXPECT_TRUE(th == tc) << "the lockstep trace over vcan differs from the in-process codec run";
   const nlohmann::json sh = load(h + "/summary.json"), sc = load(c + "/summary.json");
   for (const char* k : {"events", "steps", "trigger_ratio", "inter_event_s"}) EXPECT_EQ(sh[k], sc[k]) << k;
-  // Traffic: only triggered commands (and bounded keepalives) on the bus; 5 frames per event.
+  // Traffic: only triggered commands (and bounded keepalives) on the bus; at most 5 frames per event (only to
+  // the actuators whose quantised command changed), per actuator exactly as the in-process codec run counts.
   const long events = sh["events"], steps = sh["steps"];
   const nlohmann::json& can = sh["can"];
-  EXPECT_EQ(can["actuator_frames"], 5 * events);
+  EXPECT_LE(can["actuator_frames"].get<long>(), 5 * events);
+  EXPECT_EQ(can["by_actuator"], sc["can"]["by_actuator"]);
+  EXPECT_EQ(can["actuator_frames"], sc["can"]["actuator_frames"]);
+  EXPECT_EQ(can["keepalive_frames"], sc["can"]["keepalive_frames"]);
   EXPECT_EQ(can["sensor_frames"], 3 * steps);
   EXPECT_EQ(can["periodic_baseline"]["actuator_frames"], 5 * steps);
   EXPECT_GT(can["bus_load_percent"].get<double>(), 0.0);

@@ -103,6 +103,15 @@ std::uint8_t frame_crc(const CanFrame& f) noexcept {
   return static_cast<std::uint8_t>(crc ^ 0xFFU);
 }
 
+Status deflection_lsb(double deflection_rad, std::int32_t& lsb) noexcept {
+  std::int16_t raw = 0;
+  bool sat = false;
+  if (!std::isfinite(deflection_rad)) return Status::invalid_argument;
+  if (!to_raw(deflection_rad, kDeflectionLsbRad, true, raw, sat)) return Status::out_of_range;
+  lsb = raw;
+  return Status::ok;
+}
+
 Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept {
   std::int16_t raw = 0;
   bool sat = false;

@@ -290,9 +290,11 @@ std::string campaign_header(const CampaignSpec& spec) {
   if (spec.mc_runs > 0) {
     for (const Distribution& d : spec.distributions) h += "," + column_name(d.key);
   }
-  h += ",converged,trigger_ratio,rms_phi_deg,rms_theta_deg,rms_psi_deg,max_phi_deg,max_theta_deg,max_psi_deg,"
-       "final_max_phi_deg,final_max_theta_deg,final_max_psi_deg,rms_flyable_psi_deg,peak_over_travel_max,"
-       "time_at_travel_max,time_slew_limited_max,achieved_min,message,rerun";
+  h +=
+      ",converged,trigger_ratio,rms_phi_deg,rms_theta_deg,rms_psi_deg,max_phi_deg,max_theta_deg,max_psi_deg,"
+      "final_max_phi_deg,final_max_theta_deg,final_max_psi_deg,rms_flyable_psi_deg,peak_over_travel_max,"
+      "time_at_travel_max,time_slew_limited_max,achieved_min,actuator_frames,keepalive_frames,periodic_actuator_frames,"
+      "actuator_frames_percent,message,rerun";
   return h;
 }
 
@@ -366,7 +368,19 @@ std::string run_one(const CampaignSpec& spec, const CampaignBase& base, const Ru
     if (s.travel_rad(i) > 0) peak = std::max(peak, s.peak_applied_rad(i) / s.travel_rad(i));
   }
   row << ',' << num(peak) << ',' << num(s.time_at_travel.maxCoeff()) << ',' << num(s.time_slew_limited.maxCoeff())
-      << ',' << num(s.achieved_min.minCoeff()) << ',' << csv_field(message) << ',' << csv_field(rerun);
+      << ',' << num(s.achieved_min.minCoeff());
+  // Bus traffic (codec runs only: the in-process run has no bus): triggered and keepalive actuator frames,
+  // the periodic baseline's, and the first two against the last in percent.
+  const auto can = s.extra.find("can");
+  if (ok && can != s.extra.end()) {
+    row << ',' << (*can)["actuator_frames"].get<std::uint64_t>() << ','
+        << (*can)["keepalive_frames"].get<std::uint64_t>() << ','
+        << (*can)["periodic_baseline"]["actuator_frames"].get<std::uint64_t>() << ','
+        << format_number((*can)["actuator_frames_percent_of_periodic"].get<double>());
+  } else {
+    row << ",,,,";
+  }
+  row << ',' << csv_field(message) << ',' << csv_field(rerun);
   return row.str();
 }
 

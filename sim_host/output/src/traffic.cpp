@@ -2,6 +2,9 @@
 #include "svsim/output/traffic.hpp"
 
 #include <cmath>
+#include <sstream>
+
+#include "svfc/hal/can/protocol.hpp"
 
 #include "svsim/output/wire_bits.hpp"
 
@@ -14,11 +17,44 @@ void TrafficMeter::record(const svfc::hal::CanFrame& f, FrameKind kind) {
     p->payload_bytes += f.len;
     p->bits += b;
   }
+  if (!f.extended && svfc::hal::can::is_actuator_id(f.id)) {
+    const std::size_t i = f.id - svfc::hal::can::kActuatorBaseId;
+    if (kind == FrameKind::actuator) ++commands_[i];
+    if (kind == FrameKind::keepalive) ++keepalives_[i];
+  }
 }
 
 void TrafficMeter::record_baseline(const svfc::hal::CanFrame& f) {
   ++baseline_frames_;
   baseline_bits_ += classic_frame_bits(f);
+  if (!f.extended && svfc::hal::can::is_actuator_id(f.id))
+    ++baseline_by_actuator_[f.id - svfc::hal::can::kActuatorBaseId];
+}
+
+std::string TrafficMeter::table(double duration_s, double bitrate) const {
+  static constexpr const char* kNames[kActuators] = {"cav", "fin1", "fin2", "fin3", "fin4"};
+  const std::uint64_t act = frames(FrameKind::actuator), keep = frames(FrameKind::keepalive);
+  const double act_bits = static_cast<double>(bits(FrameKind::actuator) + bits(FrameKind::keepalive));
+  const double capacity = duration_s * bitrate;
+  const double base_frames = static_cast<double>(baseline_frames_ > 0 ? baseline_frames_ : 1);
+  const double base_bits = static_cast<double>(baseline_bits_ > 0 ? baseline_bits_ : 1);
+  std::ostringstream tx;
+  tx.setf(std::ios::fixed);
+  tx.precision(2);
+  tx << "    actuator frames     " << act << " triggered + " << keep << " keepalive (periodic baseline "
+     << baseline_frames_ << "): " << 100.0 * static_cast<double>(act + keep) / base_frames << " % of periodic, "
+     << 100.0 * (1.0 - static_cast<double>(act + keep) / base_frames) << " % fewer frames, "
+     << 100.0 * (1.0 - act_bits / base_bits) << " % fewer bits\n"
+     << "    per actuator        ";
+  for (std::size_t i = 0; i < kActuators; ++i) {
+    tx << (i ? ", " : "") << kNames[i] << " " << commands_[i] << "+" << keepalives_[i];
+  }
+  tx << " (triggered+keepalive)\n"
+     << "    actuator bus load   " << 100.0 * act_bits / capacity << " % (baseline "
+     << 100.0 * static_cast<double>(baseline_bits_) / capacity << " %); total bus load "
+     << 100.0 * static_cast<double>(total_bits()) / capacity << " % incl. " << frames(FrameKind::sensor)
+     << " sensor and " << frames(FrameKind::status) << " status frames\n";
+  return tx.str();
 }
 
 std::uint64_t TrafficMeter::frames(FrameKind k) const {
@@ -46,12 +82,25 @@ nlohmann::json TrafficMeter::json(double duration_s, double bitrate) const {
     by_id[name] = {{"frames", p.frames}, {"payload_bytes", p.payload_bytes}, {"bits", p.bits}};
   }
   const double capacity = duration_s * bitrate;
+  nlohmann::json per = nlohmann::json::array();
+  for (std::size_t i = 0; i < kActuators; ++i) {
+    const std::uint64_t n = commands_[i] + keepalives_[i];
+    per.push_back(
+        {{"actuator", i},
+         {"frames", commands_[i]},
+         {"keepalive_frames", keepalives_[i]},
+         {"periodic_baseline_frames", baseline_by_actuator_[i]},
+         {"percent_of_periodic", pct(static_cast<double>(n), static_cast<double>(baseline_by_actuator_[i]))}});
+  }
   return {
       {"bitrate_bit_s", bitrate},
       {"duration_s", duration_s},
       {"frames_by_id", by_id},
       {"actuator_frames", act},
       {"keepalive_frames", keep},
+      {"actuator_frames_percent_of_periodic",
+       pct(static_cast<double>(act + keep), static_cast<double>(baseline_frames_))},
+      {"by_actuator", per},
       {"sensor_frames", frames(FrameKind::sensor)},
       {"status_frames", frames(FrameKind::status)},
       {"injected_frames", frames(FrameKind::injected)},

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "plant_loop.hpp"
 #include "svfc/app/control_node.hpp"
@@ -11,6 +12,7 @@
 #include "svfc/hal/inprocess_bus.hpp"
 #include "svfc/model/kinematics.hpp"
 #include "svsim/nodes/nodes.hpp"
+#include "svsim/output/traffic.hpp"
 
 namespace svsim {
 
@@ -109,12 +111,25 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   SummaryBuilder summary(sc.name, loop.dt());
   summary.set_travel(loop.travel_rad());
   set_final_window(summary, opt.duration_s);
+  // The bus traffic, counted as the host-in-the-loop runner counts it (same frames, same wire bits).
+  TrafficMeter meter;
+  std::uint8_t base_ctr[5]{};
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
-    for (const svfc::hal::CanFrame& f : sensor.frames(loop.state())) (void)sim_bus->send(f);
+    for (const svfc::hal::CanFrame& f : sensor.frames(loop.state())) {
+      (void)sim_bus->send(f);
+      meter.record(f, FrameKind::sensor);
+    }
     if (node.poll_bus()) node.stamp_sample(static_cast<std::uint64_t>(k));
     const svfc::app::StepOutcome out = node.step(static_cast<std::uint64_t>(k));
-    for (svfc::hal::CanFrame f; sim_bus->receive(f) == svfc::Status::ok;) (void)nodes.handle(f, t);
+    for (svfc::hal::CanFrame f; sim_bus->receive(f) == svfc::Status::ok;) {
+      const bool keep = svfc::hal::can::is_actuator_id(f.id) && f.len > 1 &&
+                        ((f.data[1] >> 4U) & svfc::hal::can::kFlagKeepalive) != 0;
+      meter.record(f, f.id == svfc::hal::can::kFirmwareStatusId ? FrameKind::status
+                      : keep                                    ? FrameKind::keepalive
+                                                                : FrameKind::actuator);
+      (void)nodes.handle(f, t);
+    }
     nodes.tick(t);
     if (out.status != svfc::Status::ok) summary.count_status(svfc::to_string(out.status));
     StepRecord rec = loop.record(t, true_reference.at(t).x1d_rad);
@@ -123,9 +138,34 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
     rec.event = out.event;
     summary.add(rec);
     if (sink) sink(rec);
+    // The periodic baseline: the command in force sent to every actuator every step.
+    for (std::uint8_t i = 0; i < 5; ++i) {
+      svfc::hal::CanFrame f;
+      if (svfc::hal::can::encode(svfc::hal::can::ActuatorCommand{i, rec.u_cmd_rad(i), false}, base_ctr[i], f) ==
+          svfc::Status::ok)
+        meter.record_baseline(f);
+      base_ctr[i] = static_cast<std::uint8_t>((base_ctr[i] + 1U) & 0x0FU);
+    }
     loop.advance(t, nodes.command_rad());
   }
-  return summary.finish();
+  RunSummary s = summary.finish();
+  const double duration = static_cast<double>(loop.steps()) * loop.dt();
+  s.extra["can"] = meter.json(duration, opt.bitrate_bit_s);
+  s.extra["can"]["mode"] = "in-process bus (svsim run --codec)";
+  const svfc::app::NodeCounters& nc = node.counters();
+  s.extra["can"]["firmware"] = {{"events", nc.events},
+                                {"command_frames_by_actuator", nc.command_frames_by_actuator},
+                                {"keepalive_frames_by_actuator", nc.keepalive_frames_by_actuator},
+                                {"deadband_skips", nc.deadband_skips},
+                                {"tx_failures", nc.tx_failures}};
+  s.extra["can"]["actuator_nodes"] = {{"accepted", nodes.counters().accepted},
+                                      {"keepalives", nodes.counters().keepalives},
+                                      {"timeouts_to_neutral", nodes.counters().timeouts}};
+  std::ostringstream tx;
+  tx << "  CAN traffic (in-process bus, " << opt.bitrate_bit_s / 1e3 << " kbit/s nominal)\n"
+     << meter.table(duration, opt.bitrate_bit_s);
+  s.extra_text = tx.str();
+  return s;
 }
 
 }  // namespace

@@ -519,23 +519,11 @@ class HilSession {
     std::ostringstream tx;
     tx.setf(std::ios::fixed);
     tx.precision(2);
-    const std::uint64_t act = meter_.frames(FrameKind::actuator), keep = meter_.frames(FrameKind::keepalive);
-    const double act_bits = static_cast<double>(meter_.bits(FrameKind::actuator) + meter_.bits(FrameKind::keepalive));
-    const double capacity = duration * opt_.bitrate_bit_s;
-    const double base_frames = static_cast<double>(std::max<std::uint64_t>(1, meter_.baseline_frames()));
-    const double base_bits = static_cast<double>(std::max<std::uint64_t>(1, meter_.baseline_bits()));
     tx << "  CAN traffic on " << opt_.ifname << " (" << (opt_.timing == Timing::lockstep ? "lockstep" : "realtime")
        << ", " << opt_.bitrate_bit_s / 1e3 << " kbit/s nominal)\n"
-       << "    actuator frames     " << act << " triggered + " << keep << " keepalive (periodic baseline "
-       << meter_.baseline_frames() << "): " << 100.0 * (1.0 - static_cast<double>(act + keep) / base_frames)
-       << " % fewer frames, " << 100.0 * (1.0 - act_bits / base_bits) << " % fewer bits\n"
-       << "    actuator bus load   " << 100.0 * act_bits / capacity << " % (baseline "
-       << 100.0 * static_cast<double>(meter_.baseline_bits()) / capacity << " %); total bus load "
-       << 100.0 * static_cast<double>(meter_.total_bits()) / capacity << " % incl. " << meter_.frames(FrameKind::sensor)
-       << " sensor and " << meter_.frames(FrameKind::status) << " status frames\n"
-       << "    foreign frames      " << acc_.foreign_sent << " (" << acc_.malformed_sent
-       << " malformed); rejected by the actuator nodes " << nc.rejects.total() << ", by the firmware "
-       << acc_.firmware_rejected_last_ack << "\n";
+       << meter_.table(duration, opt_.bitrate_bit_s) << "    foreign frames      " << acc_.foreign_sent << " ("
+       << acc_.malformed_sent << " malformed); rejected by the actuator nodes " << nc.rejects.total()
+       << ", by the firmware " << acc_.firmware_rejected_last_ack << "\n";
     if (!faults_.empty()) {
       tx << "    faults              sensor lost " << fc.lost[0] << " of " << fc.offered[0] << ", firmware frames lost "
          << fc.lost[1] << " of " << fc.offered[1] << ", silenced " << acc_.sensor_silenced << ", babbled " << fc.babbled

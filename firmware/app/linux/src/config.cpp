@@ -172,7 +172,8 @@ std::optional<Error> parse_toml(std::string_view text, const std::string& name, 
     return Error{{}, std::string(err.description()), name + ":" + std::to_string(err.source().begin.line)};
   }
   if (detail::g_toml_assertion != nullptr) {  // parsed, but not as toml++ expects: not a file to trust
-    return Error{{}, std::string("malformed TOML (the parser's check '") + detail::g_toml_assertion + "' failed)", name};
+    return Error{
+        {}, std::string("malformed TOML (the parser's check '") + detail::g_toml_assertion + "' failed)", name};
   }
   std::vector<Assignment> list;
   if (std::optional<Error> e = flatten(r.table(), "", name, list)) return e;
@@ -438,6 +439,17 @@ Registry<C> build_firmware_registry() {
                       SVFC_REF(node.failsafe_ms), positive()));
   r.add(array_key<C, 5>("node.safe_command_rad", "command sent on entering failsafe: cavitator, fins 1-4",
                         SVFC_REF(node.safe_command_rad), {-32.0, 32.0, true, true}));
+  r.add({"node.deadband_lsb",
+         "on an event, send only to actuators whose command moved by >= this many 1e-3 rad LSB (whole number, 0: "
+         "all)",
+         [](C& c, std::string_view v) {
+           double x = 0.0;
+           std::string why = parse_number(v, {0.0, 65535.0, true, true}, x);
+           if (why.empty() && x != std::floor(x)) why = "must be a whole number of LSB";
+           if (why.empty()) c.node.deadband_lsb = x;
+           return why;
+         },
+         [](const C& c) { return format_number(c.node.deadband_lsb); }});
   return r;
 }
 #undef SVFC_REF
@@ -514,6 +526,7 @@ app::NodeConfig node_config(const FirmwareConfig& c) {
   n.sensor_timeout_steps = steps(c.node.sensor_timeout_ms);
   n.failsafe_steps = steps(c.node.failsafe_ms);
   n.safe_command_rad = c.node.safe_command_rad;
+  n.deadband_lsb = static_cast<std::uint32_t>(c.node.deadband_lsb);
   return n;
 }
 

@@ -1,8 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The firmware application layer, platform-independent: it connects the controller core to the bus.
 // Each control step: take the newest complete sensor sample from the bus, run Controller::step(), and put
-// actuator frames on the bus only when the event trigger fires, plus a keepalive (the held command,
-// flagged) when the bus has been silent for keepalive_steps, and a status frame every status_steps.
+// actuator frames on the bus only when the event trigger fires, and then only to the actuators whose
+// quantised command moved by at least deadband_lsb since the last frame they got; plus, per actuator, a
+// keepalive (its held command, flagged) when that actuator has been silent for keepalive_steps, and a status
+// frame every status_steps. An actuator that gets no frame holds its last command (the actuator nodes go to
+// neutral only after their own timeout, longer than the keepalive period). With the trigger disabled every
+// actuator gets a frame every step (the periodic baseline); the safe command and the first command after
+// start-up or a recovery go to all five.
 //
 // Modes (reported in FC_STATUS.Mode and StepOutcome::mode), the failsafe behaviour:
 //   normal    a fresh sample and a controller that accepted it: commands flow as above.
@@ -48,6 +53,9 @@ struct NodeConfig {
   std::uint32_t status_steps = 100;         ///< Status frame period (100 ms at 1 kHz).
   std::uint32_t sensor_timeout_steps = 20;  ///< Older samples are not used; the command is held (degraded).
   std::uint32_t failsafe_steps = 100;       ///< Degraded this long: failsafe (100 ms at 1 kHz).
+  /// On an event, an actuator gets a frame only when its quantised command (LSB of ACT_CMD, 1e-3 rad) differs
+  /// from the last one sent to it by at least this many LSB; 0 sends every actuator on every event.
+  std::uint32_t deadband_lsb = 1;
   /// Sent once on entering failsafe, clamped to the controller's limits.travel_rad.
   std::array<double, hal::can::kActuatorCount> safe_command_rad{};
 };
@@ -56,9 +64,10 @@ struct NodeConfig {
 struct StepOutcome {
   Status status = Status::ok;        ///< Controller status, sample_stale, or failsafe (the step it engaged).
   Mode mode = Mode::normal;          ///< The node's mode after the step.
-  bool event = false;                ///< Trigger event: new command frames sent.
+  bool event = false;                ///< Trigger event: new commands (frames to the actuators that changed).
   std::uint8_t actuator_frames = 0;  ///< Command frames sent (event, keepalive or safe command).
-  bool keepalive = false;
+  std::uint8_t actuator_mask = 0;    ///< Bit i: a frame (command or keepalive) went to actuator i.
+  bool keepalive = false;            ///< At least one keepalive frame went out.
   bool status_frame = false;
   std::uint8_t frames_sent = 0;  ///< All frames put on the bus this step.
   std::uint8_t tx_failures = 0;  ///< send() failures this step (counted, never retried in-step).
@@ -68,6 +77,10 @@ struct NodeCounters {
   std::uint64_t steps = 0, events = 0, actuator_frames = 0, keepalive_frames = 0, status_frames = 0;
   std::uint64_t samples = 0, stale_steps = 0, held_steps = 0, tx_failures = 0;
   std::uint64_t degraded_steps = 0, failsafe_steps = 0, failsafe_entries = 0, recoveries = 0;
+  /// Command frames (events and safe commands) and keepalive frames sent, per actuator (0 cavitator, 1-4 fins).
+  std::array<std::uint64_t, hal::can::kActuatorCount> command_frames_by_actuator{}, keepalive_frames_by_actuator{};
+  /// Event frames not sent because the actuator's quantised command moved by less than deadband_lsb.
+  std::uint64_t deadband_skips = 0;
   RejectCounts rejects{};  ///< Every rejected frame, under its precise reason.
 };
 
@@ -163,6 +176,7 @@ template <typename T> class ControlNode {
   StepOutcome step(std::uint64_t k, std::uint64_t tx_deadline_us = hal::kNoDeadline) noexcept {
     StepOutcome out;
     sent_count_ = 0;
+    attempted_ = 0;
     deadline_us_ = tx_deadline_us;
     ++counters_.steps;
     const bool fresh = have_sample_ && k - sample_step_ <= node_.sensor_timeout_steps;
@@ -179,7 +193,7 @@ template <typename T> class ControlNode {
       if (good && r.send) {
         out.event = r.event;
         if (r.event) ++counters_.events;
-        send_command(r.u_rad, false, out);
+        send_command(r.u_rad, !trigger_enabled_ || force_all_, k, out);
       }
     }
     if (good) {
@@ -197,7 +211,8 @@ template <typename T> class ControlNode {
         for (std::size_t i = 0; i < hal::can::kActuatorCount; ++i) {
           safe(static_cast<Eigen::Index>(i)) = T(node_.safe_command_rad[i]);
         }
-        send_command(safe, false, out);
+        send_command(safe, true, k, out);
+        force_all_ = true;  // the actuators time out to neutral in failsafe: the next command goes to all five
       } else if (mode_ != Mode::failsafe) {
         mode_ = Mode::degraded;
       }
@@ -205,17 +220,13 @@ template <typename T> class ControlNode {
     if (mode_ == Mode::degraded) ++counters_.degraded_steps;
     if (mode_ == Mode::failsafe) ++counters_.failsafe_steps;
     last_status_ = out.status;
-    if (mode_ != Mode::failsafe && out.actuator_frames == 0 && have_command_ &&
-        k - last_command_step_ >= node_.keepalive_steps) {
-      send_command(held_, true, out);
-    }
+    if (mode_ != Mode::failsafe && have_command_) send_keepalives(k, out);
     // Status on its period, by the clock: a step index that jumps (skipped periods) still gets its frame.
     if (node_.status_steps != 0 && (!status_sent_ || k - last_status_step_ >= node_.status_steps)) {
       send_status(out);
       status_sent_ = true;
       last_status_step_ = k - k % node_.status_steps;
     }
-    if (out.actuator_frames != 0) last_command_step_ = k;
     out.mode = mode_;
     return out;
   }
@@ -244,32 +255,74 @@ template <typename T> class ControlNode {
     return s;
   }
 
-  void send_command(const core::Vec5<T>& u, bool keepalive, StepOutcome& out) noexcept {
+  /// New commands: every actuator when `all`, else those whose quantised command moved by >= deadband_lsb.
+  /// A frame that fails to leave still counts as sent (held_ and sent_lsb_ take the new value); a later event
+  /// or keepalive repeats it. O(actuators).
+  void send_command(const core::Vec5<T>& u, bool all, std::uint64_t k, StepOutcome& out) noexcept {
     hal::CanFrame frames[hal::can::kActuatorCount];
+    std::int32_t lsb[hal::can::kActuatorCount];
     for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
-      const hal::can::ActuatorCommand cmd{i, static_cast<double>(u(i)), keepalive};
-      if (hal::can::encode(cmd, act_ctr_[i], frames[i]) != Status::ok) {
+      const hal::can::ActuatorCommand cmd{i, static_cast<double>(u(i)), false};
+      if (hal::can::deflection_lsb(cmd.deflection_rad, lsb[i]) != Status::ok ||
+          hal::can::encode(cmd, act_ctr_[i], frames[i]) != Status::ok) {
         // Not representable (outside +-32.767 rad or not finite): hold the previous command.
         ++out.tx_failures;
         ++counters_.tx_failures;
         return;
       }
     }
+    const bool every = all || !have_command_ || node_.deadband_lsb == 0;
     for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
-      if (transmit(frames[i]) == Status::ok) {
-        act_ctr_[i] = static_cast<std::uint8_t>((act_ctr_[i] + 1U) & 0x0FU);
-        ++out.frames_sent;
-        ++out.actuator_frames;
-        if (keepalive) ++counters_.keepalive_frames;
-        else ++counters_.actuator_frames;
-      } else {
-        ++out.tx_failures;
+      const std::int64_t moved = static_cast<std::int64_t>(lsb[i]) - static_cast<std::int64_t>(sent_lsb_[i]);
+      if (!every && (moved < 0 ? -moved : moved) < static_cast<std::int64_t>(node_.deadband_lsb)) {
+        ++counters_.deadband_skips;
+        continue;
+      }
+      attempted_ = static_cast<std::uint8_t>(attempted_ | (1U << i));
+      if (transmit_actuator(i, frames[i], k, out)) {
+        ++counters_.actuator_frames;
+        ++counters_.command_frames_by_actuator[i];
+      }
+      sent_lsb_[i] = lsb[i];
+      held_(i) = u(i);
+    }
+    have_command_ = true;
+    force_all_ = false;
+  }
+
+  /// A keepalive (its held command, flagged) to each actuator not addressed this step and silent for
+  /// keepalive_steps. O(actuators).
+  void send_keepalives(std::uint64_t k, StepOutcome& out) noexcept {
+    for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
+      if ((attempted_ & (1U << i)) != 0U || k - last_tx_step_[i] < node_.keepalive_steps) continue;
+      hal::CanFrame f;
+      if (hal::can::encode(hal::can::ActuatorCommand{i, static_cast<double>(held_(i)), true}, act_ctr_[i], f) !=
+          Status::ok) {
+        ++out.tx_failures;  // cannot happen: held_ was representable when it was sent
         ++counters_.tx_failures;
+        continue;
+      }
+      if (transmit_actuator(i, f, k, out)) {
+        ++counters_.keepalive_frames;
+        ++counters_.keepalive_frames_by_actuator[i];
+        out.keepalive = true;
       }
     }
-    out.keepalive = out.keepalive || keepalive;
-    held_ = u;
-    have_command_ = true;
+  }
+
+  /// Send one actuator frame; on success advance its alive counter and its last transmit step.
+  bool transmit_actuator(std::uint8_t i, const hal::CanFrame& f, std::uint64_t k, StepOutcome& out) noexcept {
+    if (transmit(f) != Status::ok) {
+      ++out.tx_failures;
+      ++counters_.tx_failures;
+      return false;
+    }
+    act_ctr_[i] = static_cast<std::uint8_t>((act_ctr_[i] + 1U) & 0x0FU);
+    last_tx_step_[i] = k;
+    ++out.frames_sent;
+    ++out.actuator_frames;
+    out.actuator_mask = static_cast<std::uint8_t>(out.actuator_mask | (1U << i));
+    return true;
   }
 
   void send_status(StepOutcome& out) noexcept {
@@ -318,7 +371,10 @@ template <typename T> class ControlNode {
   std::uint8_t status_ctr_ = 0;
   core::Vec5<T> held_ = core::Vec5<T>::Zero();
   bool have_command_ = false;
-  std::uint64_t last_command_step_ = 0;
+  bool force_all_ = true;  ///< The next command goes to every actuator (start-up, after the safe command).
+  std::array<std::int32_t, hal::can::kActuatorCount> sent_lsb_{};       ///< Last command sent, in ACT_CMD LSB.
+  std::array<std::uint64_t, hal::can::kActuatorCount> last_tx_step_{};  ///< Step of each one's last frame.
+  std::uint8_t attempted_ = 0;  ///< Bit i: a command frame for actuator i was attempted this step.
   Status last_status_ = Status::ok;
 
   bool status_sent_ = false;

@@ -26,6 +26,9 @@ class TrafficMeter {
   /// The `can` member of summary.json: frames, payload bytes and bits per ID and per kind, bus load at the
   /// nominal bitrate, the periodic baseline and the reduction against it.
   [[nodiscard]] nlohmann::json json(double duration_s, double bitrate_bit_s) const;
+  /// Lines for the printed table: actuator frames (triggered, keepalive, per actuator, against the periodic
+  /// baseline), the actuator and the total bus load.
+  [[nodiscard]] std::string table(double duration_s, double bitrate_bit_s) const;
   [[nodiscard]] std::uint64_t frames(FrameKind k) const;
   [[nodiscard]] std::uint64_t bits(FrameKind k) const;
   [[nodiscard]] std::uint64_t total_bits() const;
@@ -39,6 +42,9 @@ class TrafficMeter {
   std::map<std::uint32_t, PerId> by_id_;
   std::map<FrameKind, PerId> by_kind_;
   std::uint64_t baseline_frames_ = 0, baseline_bits_ = 0;
+  static constexpr std::size_t kActuators = 5;
+  /// Per actuator (0 cavitator, 1-4 fins): triggered command frames, keepalive frames, periodic baseline.
+  std::uint64_t commands_[kActuators]{}, keepalives_[kActuators]{}, baseline_by_actuator_[kActuators]{};
 };
 
 /// Writes candump -l lines: `(sec.usec) IFACE ID#DATA` (classic), `ID#R` (remote), `ID##FDATA` (CAN FD, F

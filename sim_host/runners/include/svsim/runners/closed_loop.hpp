@@ -22,6 +22,7 @@ struct ClosedLoopOptions {
   /// can be compared frame for frame.
   bool codec = false;
   ActuatorNodeConfig actuator_nodes{};  ///< The emulated actuator nodes (codec runs).
+  double bitrate_bit_s = 1e6;           ///< Nominal bitrate for the bus load of codec runs, bit/s.
 };
 
 /// Called once per control step, in order.

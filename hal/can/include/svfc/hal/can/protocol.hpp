@@ -87,6 +87,11 @@ struct FirmwareStatus {
   std::uint16_t rx_rejected = 0;  ///< Rejected frames, saturating.
 };
 
+/// The raw value (in LSB of kDeflectionLsbRad, rounded to nearest) that an ACT_CMD frame carries for the
+/// deflection: what a receiver applies, so that a sender can tell whether a new command changes anything.
+/// invalid_argument when not finite, out_of_range outside +-32.767 rad (the same checks as encode()). O(1).
+[[nodiscard]] Status deflection_lsb(double deflection_rad, std::int32_t& lsb) noexcept;
+
 // Encoders: fill `out` completely (ID, len, CRC, counter). Cost O(len). On failure nothing is written.
 /// invalid_argument when index > 4 or the value is not finite; out_of_range outside +-32.767 rad.
 [[nodiscard]] Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept;
