@@ -56,11 +56,11 @@ struct Rig {
 
   void send_sample(double phi, double theta = 0.0) {
     hal::CanFrame f;
-    ASSERT_EQ(can::encode(can::SensorAttitude{phi, theta, 0.0, false}, ctr, f), Status::ok);
+    ASSERT_EQ(can::encode(can::SensorAttitude{phi, theta, ctr, false}, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
     ASSERT_EQ(can::encode(can::SensorRates{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
-    ASSERT_EQ(can::encode(can::SensorVelocity{0.0, 0.0, ctr, false}, ctr, f), Status::ok);
+    ASSERT_EQ(can::encode(can::SensorPsiVelocity{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
     ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
   }
@@ -215,10 +215,10 @@ TEST(ControlNodeModes, NormalDegradedFailsafeAndRecovery) {
   EXPECT_EQ(n.tx_failures, 0u);
 
   // The recovered step is exactly a fresh controller's first step on that sample (observer, trigger and held
-  // command restarted): the sample as the codec delivers it (phi = 10 LSB of 1e-4 rad) at t = 41 ms.
+  // command restarted): the sample as the codec delivers it (phi = 0.001 rad = 100 LSB of 1e-5 rad) at t = 41 ms.
   core::Controller<double> fresh(cfg);
   core::Measurement<double> m;
-  m.euler_rad = core::Vec3<double>(10 * can::kAttitudeLsbRad, 0.0, 0.0);
+  m.euler_rad = core::Vec3<double>(100 * can::kAttitudeLsbRad, 0.0, 0.0);
   const core::StepResult<double> want =
       fresh.step(m, core::ReferenceGenerator<double>(core::ReferenceConfig{}).at(0.041));
   EXPECT_EQ(node.last_result().u_rad, want.u_rad);

@@ -24,11 +24,11 @@ struct Rig {
 
   void send_sample(double phi, double theta = 0.0) {
     hal::CanFrame f;
-    ASSERT_EQ(can::encode(can::SensorAttitude{phi, theta, 0.0, false}, ctr, f), Status::ok);
+    ASSERT_EQ(can::encode(can::SensorAttitude{phi, theta, ctr, false}, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
     ASSERT_EQ(can::encode(can::SensorRates{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
-    ASSERT_EQ(can::encode(can::SensorVelocity{0.0, 0.0, ctr, false}, ctr, f), Status::ok);
+    ASSERT_EQ(can::encode(can::SensorPsiVelocity{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
     ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
   }
@@ -59,7 +59,7 @@ TEST(ControlNode, SendsOnEventsKeepaliveOnSilenceAndStatus) {
   ControlNode<double> node(cfg, nc, *rig.fw);
   int commands = 0, keepalives = 0, status = 0;
   for (std::uint64_t k = 0; k < 100; ++k) {
-    rig.send_sample(0.001);  // small error: the commands stay inside the frame's +-32.767 rad
+    rig.send_sample(0.001);  // small error: the commands stay inside the frame's +-83.9 rad
     ASSERT_TRUE(node.poll_bus()) << k;
     node.stamp_sample(k);
     const StepOutcome out = node.step(k);
@@ -143,14 +143,14 @@ TEST(ControlNode, StaleSamplesHoldAndMalformedFramesAreCounted) {
   EXPECT_EQ(node.step(4).status, Status::sample_stale) << "a sample older than the timeout is not used";
   // Malformed: bad CRC, wrong length, repeated counter, unknown ID. None completes a sample.
   hal::CanFrame f;
-  ASSERT_EQ(can::encode(can::SensorAttitude{0.2, 0.0, 0.0, false}, rig.ctr, f), Status::ok);
+  ASSERT_EQ(can::encode(can::SensorAttitude{0.2, 0.0, 0, false}, rig.ctr, f), Status::ok);
   hal::CanFrame bad = f;
   bad.data[4] ^= 0x10;
   ASSERT_EQ(rig.sim->send(bad), Status::ok);
   bad = f;
   bad.len = 6;
   ASSERT_EQ(rig.sim->send(bad), Status::ok);
-  ASSERT_EQ(can::encode(can::SensorAttitude{0.2, 0.0, 0.0, false}, static_cast<std::uint8_t>(rig.ctr - 1), bad),
+  ASSERT_EQ(can::encode(can::SensorAttitude{0.2, 0.0, 0, false}, static_cast<std::uint8_t>(rig.ctr - 1), bad),
             Status::ok);
   ASSERT_EQ(rig.sim->send(bad), Status::ok);
   bad.id = 0x321;
@@ -200,15 +200,15 @@ core::ControllerConfig every_step_events() {
   return cfg;
 }
 
-// deadband_lsb = 65535 (65.5 rad, more than any command moves): the first event (k = 0) goes to all five, every
-// later event is skipped for every actuator, and each actuator is kept alive on its own schedule: with
-// keepalive_steps = 10, at k = 10, 20, ..., 90. Over k = 0..99: 5 command frames, 5 x 9 keepalives, and
-// 5 x (events - 1) deadband skips.
+// deadband_lsb = 8388607 (83.9 rad, the whole 24-bit field: more than any command moves): the first event (k = 0) goes
+// to all five, every later event is skipped for every actuator, and each actuator is kept alive on its own schedule:
+// with keepalive_steps = 10, at k = 10, 20, ..., 90. Over k = 0..99: 5 command frames, 5 x 9 keepalives, and 5 x
+// (events - 1) deadband skips.
 TEST(ControlNodeDeadband, AHugeDeadbandLeavesOnlyTheFirstCommandAndKeepalives) {
   Rig rig;
   NodeConfig nc;
   nc.keepalive_steps = 10;
-  nc.deadband_lsb = 65535;
+  nc.deadband_lsb = 8388607;
   ControlNode<double> node(every_step_events(), nc, *rig.fw);
   PerActuator pa;
   for (std::uint64_t k = 0; k < 100; ++k) {
@@ -255,7 +255,7 @@ TEST(ControlNodeDeadband, ThePeriodicBaselineSendsEveryActuatorEveryStep) {
   core::ControllerConfig cfg{};
   cfg.trigger_enabled = false;
   NodeConfig nc;
-  nc.deadband_lsb = 65535;
+  nc.deadband_lsb = 8388607;
   nc.keepalive_steps = 3;
   ControlNode<double> node(cfg, nc, *rig.fw);
   PerActuator pa;
@@ -271,8 +271,8 @@ TEST(ControlNodeDeadband, ThePeriodicBaselineSendsEveryActuatorEveryStep) {
 }
 
 // A hand-worked sequence on the node's own commands: each step the test quantises the controller's command
-// u (round(u / 1 mrad), std::lround, not the codec) and applies the rule by hand: on an event, actuator i gets
-// a frame when |q_i - q_sent_i| >= D (D = 2 LSB); otherwise a keepalive when it has been silent for
+// u (round(u / 1e-5 rad), std::lround, not the codec) and applies the rule by hand: on an event, actuator i gets
+// a frame when |q_i - q_sent_i| >= D (D = 200 LSB = 2 mrad); otherwise a keepalive when it has been silent for
 // keepalive_steps (7). A moving attitude sample (phi ramping 0.2 mrad per step, theta a slower ramp) makes the
 // actuators change at different steps. The decoded frames must be exactly those, with the value the rule says
 // each actuator holds.
@@ -280,7 +280,7 @@ TEST(ControlNodeDeadband, PerActuatorFramesFollowTheRuleStepByStep) {
   Rig rig;
   NodeConfig nc;
   nc.keepalive_steps = 7;
-  nc.deadband_lsb = 2;
+  nc.deadband_lsb = 200;
   ControlNode<double> node(every_step_events(), nc, *rig.fw);
   std::array<long, 5> q_sent{};
   std::array<std::uint64_t, 5> last_tx{};
@@ -294,8 +294,8 @@ TEST(ControlNodeDeadband, PerActuatorFramesFollowTheRuleStepByStep) {
     ASSERT_EQ(out.status, Status::ok);
     std::uint8_t mask = 0;
     for (std::size_t i = 0; i < 5; ++i) {
-      const long q = std::lround(node.last_result().u_rad(static_cast<Eigen::Index>(i)) / 1e-3);
-      const bool send = out.event && (first || std::labs(q - q_sent[i]) >= 2);
+      const long q = std::lround(node.last_result().u_rad(static_cast<Eigen::Index>(i)) / 1e-5);
+      const bool send = out.event && (first || std::labs(q - q_sent[i]) >= 200);
       if (out.event && !send) ++skipped;
       if (send) {
         q_sent[i] = q;
@@ -311,7 +311,7 @@ TEST(ControlNodeDeadband, PerActuatorFramesFollowTheRuleStepByStep) {
     if (out.event) first = false;
     EXPECT_EQ(out.actuator_mask, mask) << "k=" << k;
     collect(rig, k, pa);
-    for (std::size_t i = 0; i < 5; ++i) EXPECT_NEAR(pa.last_rad[i], 1e-3 * static_cast<double>(q_sent[i]), 1e-12);
+    for (std::size_t i = 0; i < 5; ++i) EXPECT_NEAR(pa.last_rad[i], 1e-5 * static_cast<double>(q_sent[i]), 1e-12);
   }
   std::uint64_t total = 0, keep_total = 0;
   for (std::size_t i = 0; i < 5; ++i) {
@@ -332,7 +332,7 @@ TEST(ControlNodeDeadband, PerActuatorFramesFollowTheRuleStepByStep) {
 
 // Failsafe stays "the safe command once to all five, then silence", and the first command after recovery goes
 // to all five even when the deadband would skip it (the actuators have timed out to neutral meanwhile).
-// deadband 65535, failsafe_steps 5, sensor_timeout 0: samples at k = 0 and k = 20 only.
+// deadband 8388607, failsafe_steps 5, sensor_timeout 0: samples at k = 0 and k = 20 only.
 //   k 0      first event: all five
 //   k 1..4   degraded (bad_for 1..4): keepalive_steps 3, so keepalives at k = 3 (all five)
 //   k 5      failsafe (bad_for 5): the safe command, all five
@@ -344,7 +344,7 @@ TEST(ControlNodeDeadband, FailsafeAndRecoveryAddressAllFive) {
   nc.keepalive_steps = 3;
   nc.sensor_timeout_steps = 0;
   nc.failsafe_steps = 5;
-  nc.deadband_lsb = 65535;
+  nc.deadband_lsb = 8388607;
   nc.safe_command_rad = {0.01, 0.02, 0.03, 0.04, 0.05};
   ControlNode<double> node(every_step_events(), nc, *rig.fw);
   PerActuator pa;

@@ -45,33 +45,62 @@ void expect_frame(const CanFrame& f, std::uint32_t id, const std::vector<std::ui
 
 TEST(CodecGolden, ActuatorCommands) {
   CanFrame f;
-  // Fin 3 (ID 0x0A0 + 3), 0.25 rad = 250 LSB of 1 mrad = 0x00FA, counter 7, no flags:
-  // CRC over A3 00 | 07 FA 00 = 0xE6.
+  // Fin 3 (ID 0x0A0 + 3), 0.25 rad = 25000 LSB of 1e-5 rad = 0x0061A8 (24 bits, LE A8 61 00), counter 7,
+  // no flags: CRC over A3 00 | 07 A8 61 00 = 0x6F.
   ASSERT_EQ(encode(ActuatorCommand{3, 0.25, false}, 7, f), Status::ok);
-  expect_frame(f, 0x0A3, {0x07, 0xFA, 0x00}, 0xE6);
-  // Cavitator keepalive, -1.5 rad = -1500 = 0xFA24 (two's complement), counter 15 | keepalive flag (bit 4):
-  // byte 1 = 0x1F; CRC over A0 00 | 1F 24 FA = 0x99.
+  expect_frame(f, 0x0A3, {0x07, 0xA8, 0x61, 0x00}, 0x6F);
+  // Cavitator keepalive, -1.5 rad = -150000 = 2^24 - 150000 = 0xFDB610 (24-bit two's complement), counter 15 |
+  // keepalive flag (bit 4): byte 1 = 0x1F; CRC over A0 00 | 1F 10 B6 FD = 0x68.
   ASSERT_EQ(encode(ActuatorCommand{0, -1.5, true}, 15, f), Status::ok);
-  expect_frame(f, 0x0A0, {0x1F, 0x24, 0xFA}, 0x99);
+  expect_frame(f, 0x0A0, {0x1F, 0x10, 0xB6, 0xFD}, 0x68);
   // The counter is taken modulo 16 (low nibble): 23 -> 7, same frame as the first.
   ASSERT_EQ(encode(ActuatorCommand{3, 0.25, false}, 23, f), Status::ok);
-  expect_frame(f, 0x0A3, {0x07, 0xFA, 0x00}, 0xE6);
+  expect_frame(f, 0x0A3, {0x07, 0xA8, 0x61, 0x00}, 0x6F);
 }
 
 TEST(CodecGolden, SensorFrames) {
   CanFrame f;
-  // Attitude 0.1, -0.2, 3.0 rad at 0.1 mrad: 1000 = 0x03E8, -2000 = 0xF830, 30000 = 0x7530; counter 9.
-  // CRC over 10 01 | 09 E8 03 30 F8 30 75 = 0xC4.
-  ASSERT_EQ(encode(SensorAttitude{0.1, -0.2, 3.0, false}, 9, f), Status::ok);
-  expect_frame(f, 0x110, {0x09, 0xE8, 0x03, 0x30, 0xF8, 0x30, 0x75}, 0xC4);
+  // SENS_ATTITUDE: phi 3.14159, theta -0.20001 rad at 1e-5 rad in 20-bit fields from bits 16 and 36, sample
+  // sequence 0xA5 at bits 56-63, counter 9. phi = 314159 = 0x4CB2F: bytes 2, 3 = 2F CB, bits 32-35 = 0x4.
+  // theta = -20001 = 2^20 - 20001 = 1028575 = 0xFB1DF (20-bit two's complement): bits 36-39 = 0xF, so byte 4 =
+  // F4; bits 40-47 = 0x1D, bits 48-55 = 0xFB. CRC over 10 01 | 09 2F CB F4 1D FB A5 = 0x93.
+  ASSERT_EQ(encode(SensorAttitude{3.14159, -0.20001, 0xA5, false}, 9, f), Status::ok);
+  expect_frame(f, 0x110, {0x09, 0x2F, 0xCB, 0xF4, 0x1D, 0xFB, 0xA5}, 0x93);
+  SensorAttitude a;
+  std::uint8_t c = 0;
+  ASSERT_EQ(decode(f, a, c), Status::ok);
+  EXPECT_EQ(a.phi_rad, 314159 * 1e-5);
+  EXPECT_EQ(a.theta_rad, -20001 * 1e-5);
+  EXPECT_EQ(a.sample_seq, 0xA5);
+  EXPECT_EQ(c, 9);
   // Rates 40 (saturates at 32767 = 0x7FFF, flag bit 4), -32.767 (-32767 = 0x8001), 0.5 (500 = 0x01F4) rad/s,
   // counter 4: byte 1 = 0x14; CRC over 11 01 | 14 FF 7F 01 80 F4 01 = 0xC2.
   ASSERT_EQ(encode(SensorRates{40.0, -32.767, 0.5, false}, 4, f), Status::ok);
   expect_frame(f, 0x111, {0x14, 0xFF, 0x7F, 0x01, 0x80, 0xF4, 0x01}, 0xC2);
-  // Velocity 1.23, -4.56 m/s at 1 cm/s: 123 = 0x007B, -456 = 0xFE38; sample sequence 0xBEEF (LE); counter 2.
-  // CRC over 12 01 | 02 7B 00 38 FE EF BE = 0xAC.
-  ASSERT_EQ(encode(SensorVelocity{1.23, -4.56, 0xBEEF, false}, 2, f), Status::ok);
-  expect_frame(f, 0x112, {0x02, 0x7B, 0x00, 0x38, 0xFE, 0xEF, 0xBE}, 0xAC);
+  // SENS_PSI_VELOCITY: psi -3.0 rad (20 bits from bit 16, 1e-5 rad), v 1.23 m/s and w -90 m/s (14 bits from
+  // bits 36 and 50, 1 cm/s), counter 2. psi = -300000 = 2^20 - 300000 = 0xB6C20: bytes 2, 3 = 20 6C, bits
+  // 32-35 = 0xB. v = 123 = 0x007B: bits 36-39 = 0xB (byte 4 = BB), bits 40-47 = 0x07, bits 48-49 = 0.
+  // w = -9000 is beyond -8191 (the 14-bit limit, -81.91 m/s): saturated to -8191 = 2^14 - 8191 = 0x2001,
+  // flag bit 4 set (byte 1 = 0x12); bits 50-55 = 0x01 (byte 6 = 0x04), bits 56-63 = 0x80.
+  // CRC over 12 01 | 12 20 6C BB 07 04 80 = 0xBD.
+  ASSERT_EQ(encode(SensorPsiVelocity{-3.0, 1.23, -90.0, false}, 2, f), Status::ok);
+  expect_frame(f, 0x112, {0x12, 0x20, 0x6C, 0xBB, 0x07, 0x04, 0x80}, 0xBD);
+  SensorPsiVelocity pv;
+  ASSERT_EQ(decode(f, pv, c), Status::ok);
+  EXPECT_EQ(pv.psi_rad, -300000 * 1e-5);
+  EXPECT_EQ(pv.v_m_s, 123 * 1e-2);
+  EXPECT_EQ(pv.w_m_s, -8191 * 1e-2);
+  EXPECT_TRUE(pv.saturated);
+  // The 20-bit "not available" value (-2^19: only bit 35 of the field set, byte 4 = 0x08) with a valid CRC:
+  // CRC over 10 01 | 00 00 00 08 00 00 00 = 0xA1; refused, the output untouched.
+  CanFrame na;
+  na.id = 0x110;
+  na.len = 8;
+  na.data[4] = 0x08;
+  na.data[0] = 0xA1;
+  a = SensorAttitude{7.0, 7.0, 7, true};
+  EXPECT_EQ(decode(na, a, c), Status::value_not_available);
+  EXPECT_EQ(a.phi_rad, 7.0);
 }
 
 TEST(CodecGolden, FirmwareStatus) {

@@ -38,16 +38,17 @@ TEST(Codec, ActuatorRoundTripAndLayout) {
   CanFrame f;
   ASSERT_EQ(encode(ActuatorCommand{2, -0.1234, false}, 5, f), Status::ok);
   EXPECT_EQ(f.id, 0x0A2u);
-  EXPECT_EQ(f.len, 4);
+  EXPECT_EQ(f.len, 5);
   EXPECT_EQ(f.data[1], 0x05);
-  // -0.1234 rad / 1e-3 = -123 -> 0xFF85 little-endian.
-  EXPECT_EQ(f.data[2], 0x85);
-  EXPECT_EQ(f.data[3], 0xFF);
+  // -0.1234 rad / 1e-5 = -12340 -> 2^24 - 12340 = 0xFFCFCC, 24 bits little-endian.
+  EXPECT_EQ(f.data[2], 0xCC);
+  EXPECT_EQ(f.data[3], 0xCF);
+  EXPECT_EQ(f.data[4], 0xFF);
   ActuatorCommand back;
   std::uint8_t ctr = 99;
   ASSERT_EQ(decode(f, back, ctr), Status::ok);
   EXPECT_EQ(back.index, 2);
-  EXPECT_NEAR(back.deflection_rad, -0.123, 1e-12);
+  EXPECT_NEAR(back.deflection_rad, -0.1234, 1e-12);
   EXPECT_EQ(ctr, 5);
   ASSERT_EQ(encode(ActuatorCommand{0, 0.5, true}, 15, f), Status::ok);
   EXPECT_EQ(f.data[1], 0x1F);
@@ -58,7 +59,11 @@ TEST(Codec, ActuatorRoundTripAndLayout) {
 TEST(Codec, RejectionsLeaveTheOutputUntouched) {
   CanFrame f;
   EXPECT_EQ(encode(ActuatorCommand{5, 0.0, false}, 0, f), Status::invalid_argument);
-  EXPECT_EQ(encode(ActuatorCommand{0, 40.0, false}, 0, f), Status::out_of_range);
+  EXPECT_EQ(encode(ActuatorCommand{0, 84.0, false}, 0, f), Status::out_of_range) << "beyond +-83.88607 rad";
+  std::int32_t lsb = 0;
+  EXPECT_EQ(deflection_lsb(83.88607, lsb), Status::ok);
+  EXPECT_EQ(lsb, 8388607);
+  EXPECT_EQ(deflection_lsb(-83.88608, lsb), Status::out_of_range) << "-2^23 is 'not available', never sent";
   EXPECT_EQ(encode(ActuatorCommand{0, std::nan(""), false}, 0, f), Status::invalid_argument);
   ASSERT_EQ(encode(ActuatorCommand{1, 0.2, false}, 3, f), Status::ok);
   ActuatorCommand m{4, 9.0, true};
@@ -67,13 +72,14 @@ TEST(Codec, RejectionsLeaveTheOutputUntouched) {
   bad.data[2] ^= 1;
   EXPECT_EQ(decode(bad, m, ctr), Status::bad_crc);
   bad = f;
-  bad.len = 5;
+  bad.len = 4;
   EXPECT_EQ(decode(bad, m, ctr), Status::bad_length);
   bad = f;
   bad.data[2] = 0x00;
-  bad.data[3] = 0x80;
+  bad.data[3] = 0x00;
+  bad.data[4] = 0x80;
   bad.data[0] = frame_crc(bad);
-  EXPECT_EQ(decode(bad, m, ctr), Status::value_not_available) << "raw -32768 is 'not available'";
+  EXPECT_EQ(decode(bad, m, ctr), Status::value_not_available) << "raw -2^23 is 'not available'";
   bad = f;
   bad.id = 0x0A5;
   EXPECT_EQ(decode(bad, m, ctr), Status::unknown_id);
@@ -104,13 +110,13 @@ TEST(Codec, ClassicFramesWithFdOnlyFlagsAreBadFormat) {
   // refuses such a frame) was decoded as valid. It is a classic/FD mismatch: bad_format, output untouched.
   CanFrame cmd, att, st;
   ASSERT_EQ(encode(ActuatorCommand{2, 0.1, false}, 1, cmd), Status::ok);
-  ASSERT_EQ(encode(SensorAttitude{0.1, 0.2, 0.3, false}, 1, att), Status::ok);
+  ASSERT_EQ(encode(SensorAttitude{0.1, 0.2, 3, false}, 1, att), Status::ok);
   ASSERT_EQ(encode(FirmwareStatus{}, 1, st), Status::ok);
   for (int flag = 0; flag < 2; ++flag) {
     CanFrame a = cmd, b = att, c = st;
     for (CanFrame* f : {&a, &b, &c}) (flag == 0 ? f->brs : f->esi) = true;
     ActuatorCommand m{4, 9.0, true};
-    SensorAttitude s{1.0, 1.0, 1.0, true};
+    SensorAttitude s{1.0, 1.0, 1, true};
     FirmwareStatus fs{Status::io_error, 3, 4, 5};
     std::uint8_t ctr = 7;
     EXPECT_FALSE(svfc::hal::is_well_formed(a));
@@ -133,14 +139,21 @@ TEST(Codec, SensorsSaturateAndFlag) {
   EXPECT_TRUE(r.saturated);
   EXPECT_NEAR(r.q_rad_s, -32.767, 1e-12);
   EXPECT_NEAR(r.r_rad_s, 0.0, 1e-12);  // 0.5 LSB rounds to even
-  SensorVelocity v{1.23, -4.56, 0xBEEF, false};
+  SensorPsiVelocity v{-3.1, 1.23, -4.56, false};
   ASSERT_EQ(encode(v, 2, f), Status::ok);
-  SensorVelocity vb;
+  SensorPsiVelocity vb;
   ASSERT_EQ(decode(f, vb, c), Status::ok);
-  EXPECT_EQ(vb.sample_seq, 0xBEEF);
+  EXPECT_NEAR(vb.psi_rad, -3.1, 0.5e-5);
   EXPECT_NEAR(vb.w_m_s, -4.56, 1e-12);
   EXPECT_FALSE(vb.saturated);
-  EXPECT_EQ(encode(SensorAttitude{0.0, INFINITY, 0.0, false}, 0, f), Status::invalid_argument);
+  // The angles' 20-bit range is +-5.24287 rad (524287 LSB of 1e-5 rad): 6 rad saturates and flags.
+  ASSERT_EQ(encode(SensorAttitude{6.0, -1.0, 0, false}, 3, f), Status::ok);
+  SensorAttitude ab;
+  ASSERT_EQ(decode(f, ab, c), Status::ok);
+  EXPECT_TRUE(ab.saturated);
+  EXPECT_NEAR(ab.phi_rad, 5.24287, 1e-12);
+  EXPECT_NEAR(ab.theta_rad, -1.0, 1e-12);
+  EXPECT_EQ(encode(SensorAttitude{0.0, INFINITY, 0, false}, 0, f), Status::invalid_argument);
 }
 
 TEST(SequenceCheckTest, OnlyPlusOneIsAcceptedAndResyncNeedsTwoConsecutiveFrames) {
@@ -233,28 +246,52 @@ TEST(Dbc, AgreesWithTheCodec) {
     EXPECT_EQ(fr.first, kActuatorLen);
     const Sig& d = fr.second.at("Deflection");
     EXPECT_EQ(d.start, 16);
-    EXPECT_EQ(d.len, 16);
+    EXPECT_EQ(d.len, static_cast<int>(kDeflectionBits));
+    EXPECT_EQ(d.start + d.len, 8 * kActuatorLen) << "the frame is full";
     EXPECT_TRUE(d.is_signed);
     EXPECT_DOUBLE_EQ(d.scale, kDeflectionLsbRad);
     EXPECT_EQ(fr.second.at("Keepalive").start, 12);
   }
-  const auto check3 = [&](std::uint32_t id, std::initializer_list<const char*> names, double lsb) {
+  struct Want {
+    const char* name;
+    int start;
+    unsigned width;
+    double lsb;
+  };
+  // Each sensor frame's fields back to back from bit 16 to bit 63 (protocol.hpp's table).
+  const auto check = [&](std::uint32_t id, std::initializer_list<Want> fields) {
     const auto& fr = frames.at(id);
     EXPECT_EQ(fr.first, kSensorLen);
     int start = 16;
-    for (const char* n : names) {
-      const Sig& s = fr.second.at(n);
-      EXPECT_EQ(s.start, start) << n;
-      EXPECT_EQ(s.len, 16) << n;
-      EXPECT_TRUE(s.is_signed) << n;
-      EXPECT_DOUBLE_EQ(s.scale, lsb) << n;
-      start += 16;
+    for (const Want& w : fields) {
+      const Sig& s = fr.second.at(w.name);
+      EXPECT_EQ(s.start, w.start) << w.name;
+      EXPECT_EQ(s.start, start) << w.name << " follows the previous field";
+      EXPECT_EQ(s.len, static_cast<int>(w.width)) << w.name;
+      EXPECT_EQ(s.is_signed, w.lsb != 1.0) << w.name;
+      EXPECT_DOUBLE_EQ(s.scale, w.lsb) << w.name;
+      start += s.len;
     }
+    EXPECT_EQ(start, 64) << "frame " << id << " is full";
   };
-  check3(kSensorAttitudeId, {"Phi", "Theta", "Psi"}, kAttitudeLsbRad);
-  check3(kSensorRatesId, {"P", "Q", "R"}, kRateLsbRadS);
-  check3(kSensorVelocityId, {"V", "W"}, kVelocityLsbMS);
-  EXPECT_EQ(frames.at(kSensorVelocityId).second.at("SampleSeq").start, 48);
+  check(kSensorAttitudeId, {{"Phi", 16, kAttitudeBits, kAttitudeLsbRad},
+                            {"Theta", 36, kAttitudeBits, kAttitudeLsbRad},
+                            {"SampleSeq", 56, kSampleSeqBits, 1.0}});
+  check(kSensorRatesId,
+        {{"P", 16, kRateBits, kRateLsbRadS}, {"Q", 32, kRateBits, kRateLsbRadS}, {"R", 48, kRateBits, kRateLsbRadS}});
+  check(kSensorPsiVelocityId, {{"Psi", 16, kAttitudeBits, kAttitudeLsbRad},
+                               {"V", 36, kVelocityBits, kVelocityLsbMS},
+                               {"W", 50, kVelocityBits, kVelocityLsbMS}});
+  // Every signed sensor field's stated range is its width's largest raw value times the LSB.
+  const std::regex range(R"(SG_ (\w+) : \d+\|(\d+)@1- \(([0-9.eE+-]+),0\) \[([0-9.eE+-]+)\|([0-9.eE+-]+)\])");
+  int ranged = 0;
+  for (std::sregex_iterator it(text.begin(), text.end(), range), end; it != end; ++it) {
+    const double max = static_cast<double>(raw_max(static_cast<unsigned>(std::stoi((*it)[2])))) * std::stod((*it)[3]);
+    EXPECT_NEAR(std::stod((*it)[5]), max, 1e-9) << (*it)[1];
+    EXPECT_NEAR(std::stod((*it)[4]), -max, 1e-9) << (*it)[1];
+    ++ranged;
+  }
+  EXPECT_EQ(ranged, 5 + 8) << "five deflections, eight sensor values";
   EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
   for (const auto& [id, fr] : frames) {
     EXPECT_EQ(fr.second.at("CRC").start, 0) << id;
@@ -263,11 +300,16 @@ TEST(Dbc, AgreesWithTheCodec) {
   }
   // And a concrete frame decodes through the DBC's numbers to the codec's value.
   CanFrame f;
-  ASSERT_EQ(encode(SensorAttitude{0.1, -0.2, 3.0, false}, 9, f), Status::ok);
+  ASSERT_EQ(encode(SensorAttitude{0.1, -0.2, 3, false}, 9, f), Status::ok);
   const Sig& theta = frames.at(kSensorAttitudeId).second.at("Theta");
-  const auto raw = static_cast<std::int16_t>(f.data[static_cast<std::size_t>(theta.start / 8)] |
-                                             (f.data[static_cast<std::size_t>(theta.start / 8 + 1)] << 8));
-  EXPECT_NEAR(raw * theta.scale, -0.2, 1e-12);
+  // Little-endian bits from the DBC's start bit, sign-extended from its length: the DBC's own reading.
+  std::int64_t raw = 0;
+  for (int b = 0; b < theta.len; ++b) {
+    const int bit = theta.start + b;
+    raw |= static_cast<std::int64_t>((f.data[static_cast<std::size_t>(bit / 8)] >> (bit % 8)) & 1) << b;
+  }
+  if ((raw >> (theta.len - 1)) != 0) raw -= std::int64_t{1} << theta.len;
+  EXPECT_NEAR(static_cast<double>(raw) * theta.scale, -0.2, 1e-12);
 }
 
 }  // namespace

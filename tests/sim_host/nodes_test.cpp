@@ -53,7 +53,7 @@ TEST(ActuatorNodes, ApplyValidCommandsRejectTheRestAndTimeOutToNeutral) {
 
 TEST(SensorNode, ThreeFramesShareTheCounterAndDecodeToTheQuantisedState) {
   PlantConfig pc{};
-  State x = initial_state(pc, Vec3(0.12346, -0.5, 3.5));  // psi beyond pi is wrapped
+  State x = initial_state(pc, Vec3(0.123456, -0.5, 3.5));  // psi beyond pi is wrapped
   x(kQ) = 1.23456;
   x(kW) = 2.345;
   SensorNode node;
@@ -62,8 +62,9 @@ TEST(SensorNode, ThreeFramesShareTheCounterAndDecodeToTheQuantisedState) {
   EXPECT_EQ(f[0].data[1] & 0x0F, f[1].data[1] & 0x0F);
   EXPECT_EQ(f[1].data[1] & 0x0F, f[2].data[1] & 0x0F);
   const SensorSample& s = node.last_decoded();
-  EXPECT_NEAR(s.attitude.phi_rad, 0.1235, 1e-12);
-  EXPECT_NEAR(s.attitude.psi_rad, 3.5 - 2 * M_PI, 1e-4);
+  EXPECT_NEAR(s.attitude.phi_rad, 0.12346, 1e-12);  // 12345.6 LSB of 1e-5 rad rounds to 12346
+  EXPECT_NEAR(s.velocity.psi_rad, 3.5 - 2 * M_PI, 0.5e-5);
+  EXPECT_EQ(s.attitude.sample_seq, 0);
   EXPECT_NEAR(s.rates.q_rad_s, 1.235, 1e-12);
   EXPECT_NEAR(s.velocity.w_m_s, 2.35, 1e-12);  // 234.5 LSB rounds to even
   const std::array<svfc::hal::CanFrame, 3> g = node.frames(x);
@@ -77,12 +78,13 @@ TEST(Traffic, CountsBitsBaselineAndReduction) {
   m.record(cmd(0, 0.0, 1, true), FrameKind::keepalive);
   EXPECT_EQ(m.frames(FrameKind::actuator), 1u);
   EXPECT_EQ(m.baseline_frames(), 10u);
-  // A 4-byte frame is 47 + 32 + stuff bits long: between 79 and 79 + 16.
-  EXPECT_GE(m.bits(FrameKind::actuator), 79u);
-  EXPECT_LE(m.bits(FrameKind::actuator), 95u);
+  // A 5-byte frame is 47 + 40 + stuff bits long: between 87 and 87 + 19 (at most one stuff bit per 4 bits
+  // after the first five of SOF..CRC, 34 + 40 bits).
+  EXPECT_GE(m.bits(FrameKind::actuator), 87u);
+  EXPECT_LE(m.bits(FrameKind::actuator), 106u);
   const nlohmann::json js = m.json(1.0, 1e6);
   EXPECT_EQ(js["frames_by_id"]["0x0A0"]["frames"], 2);
-  EXPECT_EQ(js["frames_by_id"]["0x0A0"]["payload_bytes"], 8);
+  EXPECT_EQ(js["frames_by_id"]["0x0A0"]["payload_bytes"], 10);
   // (1 triggered + 1 keepalive) against 10 baseline frames: 80 % fewer.
   EXPECT_DOUBLE_EQ(js["reduction_percent"]["actuator_frames"].get<double>(), 80.0);
 }
@@ -97,10 +99,10 @@ TEST(Traffic, CandumpLogFormat) {
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);
-  // -0.5 rad = -500 LSB = 0xFE0C, little-endian 0C FE; byte 1 = counter 2.
-  ASSERT_EQ(line.size(), std::string("(1700000000.001500) vcan0 0A3#XX020CFE").size());
+  // -0.5 rad = -50000 LSB of 1e-5 rad = 2^24 - 50000 = 0xFF3CB0, little-endian B0 3C FF; byte 1 = counter 2.
+  ASSERT_EQ(line.size(), std::string("(1700000000.001500) vcan0 0A3#XX02B03CFF").size());
   EXPECT_EQ(line.substr(0, 30), "(1700000000.001500) vcan0 0A3#");
-  EXPECT_EQ(line.substr(32), "020CFE");
+  EXPECT_EQ(line.substr(32), "02B03CFF");
 }
 
 TEST(SensorNoise, BiasShiftsAndNoiseSpreadsEachChannelAsConfigured) {
@@ -124,8 +126,8 @@ TEST(SensorNoise, BiasShiftsAndNoiseSpreadsEachChannelAsConfigured) {
     ASSERT_EQ(s.rates.q_rad_s, 0.0);
     ASSERT_EQ(s.rates.r_rad_s, 0.5);
     ASSERT_EQ(s.velocity.v_m_s, 0.0);
-    psi_sum += s.attitude.psi_rad;
-    psi_sq += s.attitude.psi_rad * s.attitude.psi_rad;
+    psi_sum += s.velocity.psi_rad;
+    psi_sq += s.velocity.psi_rad * s.velocity.psi_rad;
     p_sum += s.rates.p_rad_s;
     p_sq += s.rates.p_rad_s * s.rates.p_rad_s;
     w_sq += s.velocity.w_m_s * s.velocity.w_m_s;

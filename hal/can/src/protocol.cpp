@@ -8,32 +8,12 @@
 namespace svfc::hal::can {
 namespace {
 
-void put_i16(CanFrame& f, std::size_t at, std::int16_t v) noexcept {
-  const auto u = static_cast<std::uint16_t>(v);
-  f.data[at] = static_cast<std::uint8_t>(u & 0xFFU);
-  f.data[at + 1] = static_cast<std::uint8_t>(u >> 8U);
-}
 void put_u16(CanFrame& f, std::size_t at, std::uint16_t u) noexcept {
   f.data[at] = static_cast<std::uint8_t>(u & 0xFFU);
   f.data[at + 1] = static_cast<std::uint8_t>(u >> 8U);
 }
 std::uint16_t get_u16(const CanFrame& f, std::size_t at) noexcept {
   return static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8U));
-}
-std::int16_t get_i16(const CanFrame& f, std::size_t at) noexcept { return static_cast<std::int16_t>(get_u16(f, at)); }
-
-/// Round to the nearest raw value; out of range saturates (flagged) unless strict.
-bool to_raw(double value, double lsb, bool strict, std::int16_t& raw, bool& saturated) noexcept {
-  if (!std::isfinite(value)) return false;
-  const double r = std::nearbyint(value / lsb);
-  if (r > kRawMax || r < -kRawMax) {
-    if (strict) return false;
-    saturated = true;
-    raw = static_cast<std::int16_t>(r > 0 ? kRawMax : -kRawMax);
-    return true;
-  }
-  raw = static_cast<std::int16_t>(r);
-  return true;
 }
 
 void begin(CanFrame& f, std::uint32_t id, std::uint8_t len) noexcept {
@@ -63,34 +43,87 @@ Status verify(const CanFrame& f, std::uint32_t id, std::uint8_t len, std::uint8_
 std::uint8_t counter_of(const CanFrame& f) noexcept { return static_cast<std::uint8_t>(f.data[1] & 0x0FU); }
 std::uint8_t flags_of(const CanFrame& f) noexcept { return static_cast<std::uint8_t>(f.data[1] >> 4U); }
 
-template <std::size_t N> Status encode_triple(std::uint32_t id, const double (&v)[N], double lsb, std::uint8_t counter,
-                                              CanFrame& out, std::size_t extra_at = 0,
-                                              std::uint16_t extra = 0) noexcept {
-  std::int16_t raw[N];
+/// A field of a sensor frame: start bit and width (little-endian, as the DBC's @1), LSB, signed.
+struct Field {
+  unsigned start, width;
+  double lsb;
+};
+
+void put_field(CanFrame& f, unsigned start, unsigned width, std::uint32_t raw) noexcept {
+  for (unsigned b = 0; b < width; ++b) {
+    const unsigned bit = start + b;
+    if (((raw >> b) & 1U) != 0U) f.data[bit / 8U] = static_cast<std::uint8_t>(f.data[bit / 8U] | (1U << (bit % 8U)));
+  }
+}
+std::uint32_t get_field(const CanFrame& f, unsigned start, unsigned width) noexcept {
+  std::uint32_t raw = 0;
+  for (unsigned b = 0; b < width; ++b) {
+    const unsigned bit = start + b;
+    raw |= static_cast<std::uint32_t>((f.data[bit / 8U] >> (bit % 8U)) & 1U) << b;
+  }
+  return raw;
+}
+std::int32_t get_signed(const CanFrame& f, const Field& d) noexcept {
+  const std::uint32_t raw = get_field(f, d.start, d.width);
+  const std::uint32_t sign = 1U << (d.width - 1U);
+  return static_cast<std::int32_t>(raw ^ sign) - static_cast<std::int32_t>(sign);  // sign-extend
+}
+
+/// Round to the nearest raw value of a `width`-bit field; out of range saturates (flagged).
+bool to_field(double value, const Field& d, std::int32_t& raw, bool& saturated) noexcept {
+  if (!std::isfinite(value)) return false;
+  const double r = std::nearbyint(value / d.lsb);
+  const auto max = static_cast<double>(raw_max(d.width));
+  if (r > max || r < -max) {
+    saturated = true;
+    raw = static_cast<std::int32_t>(r > 0 ? max : -max);
+    return true;
+  }
+  raw = static_cast<std::int32_t>(r);
+  return true;
+}
+
+/// Encode N signed fields (saturating, flagged) and an optional unsigned extra field into a sensor frame.
+template <std::size_t N> Status encode_fields(std::uint32_t id, const double (&v)[N], const Field (&d)[N],
+                                              std::uint8_t counter, CanFrame& out, unsigned extra_start = 0,
+                                              unsigned extra_width = 0, std::uint32_t extra = 0) noexcept {
+  std::int32_t raw[N];
   bool sat = false;
   for (std::size_t i = 0; i < N; ++i) {
-    if (!to_raw(v[i], lsb, false, raw[i], sat)) return Status::invalid_argument;
+    if (!to_field(v[i], d[i], raw[i], sat)) return Status::invalid_argument;
   }
   begin(out, id, kSensorLen);
-  for (std::size_t i = 0; i < N; ++i) put_i16(out, 2 + 2 * i, raw[i]);
-  if (extra_at != 0) put_u16(out, extra_at, extra);
+  for (std::size_t i = 0; i < N; ++i) {
+    put_field(out, d[i].start, d[i].width, static_cast<std::uint32_t>(raw[i]) & ((1U << d[i].width) - 1U));
+  }
+  if (extra_width != 0) put_field(out, extra_start, extra_width, extra & ((1U << extra_width) - 1U));
   seal(out, counter, sat ? kFlagSaturated : 0);
   return Status::ok;
 }
 
-template <std::size_t N> Status decode_triple(const CanFrame& f, std::uint32_t id, double lsb, double (&v)[N],
+template <std::size_t N> Status decode_fields(const CanFrame& f, std::uint32_t id, const Field (&d)[N], double (&v)[N],
                                               bool& sat, std::uint8_t& counter) noexcept {
   const Status s = verify(f, id, kSensorLen, kFlagSaturated);
   if (s != Status::ok) return s;
   for (std::size_t i = 0; i < N; ++i) {
-    const std::int16_t raw = get_i16(f, 2 + 2 * i);
-    if (raw == kRawNotAvailable) return Status::value_not_available;
-    v[i] = static_cast<double>(raw) * lsb;
+    const std::int32_t raw = get_signed(f, d[i]);
+    if (raw == -raw_max(d[i].width) - 1) return Status::value_not_available;
+    v[i] = static_cast<double>(raw) * d[i].lsb;
   }
   sat = (flags_of(f) & kFlagSaturated) != 0;
   counter = counter_of(f);
   return Status::ok;
 }
+
+// The sensor frames' layouts (protocol.hpp's table; hal/can/svfc.dbc).
+constexpr Field kAttitudeFields[2] = {{16, kAttitudeBits, kAttitudeLsbRad}, {36, kAttitudeBits, kAttitudeLsbRad}};
+constexpr unsigned kSampleSeqStart = 56;
+constexpr Field kRateFields[3] = {
+    {16, kRateBits, kRateLsbRadS}, {32, kRateBits, kRateLsbRadS}, {48, kRateBits, kRateLsbRadS}};
+constexpr Field kPsiVelocityFields[3] = {
+    {16, kAttitudeBits, kAttitudeLsbRad}, {36, kVelocityBits, kVelocityLsbMS}, {50, kVelocityBits, kVelocityLsbMS}};
+static_assert(kSampleSeqStart + kSampleSeqBits == 64 && 36 + kAttitudeBits == kSampleSeqStart, "attitude frame full");
+static_assert(50 + kVelocityBits == 64 && 16 + kAttitudeBits == 36 && 36 + kVelocityBits == 50, "psi/velocity full");
 
 }  // namespace
 
@@ -103,22 +136,24 @@ std::uint8_t frame_crc(const CanFrame& f) noexcept {
   return static_cast<std::uint8_t>(crc ^ 0xFFU);
 }
 
+constexpr Field kDeflectionField{16, kDeflectionBits, kDeflectionLsbRad};
+
 Status deflection_lsb(double deflection_rad, std::int32_t& lsb) noexcept {
-  std::int16_t raw = 0;
-  bool sat = false;
   if (!std::isfinite(deflection_rad)) return Status::invalid_argument;
-  if (!to_raw(deflection_rad, kDeflectionLsbRad, true, raw, sat)) return Status::out_of_range;
-  lsb = raw;
+  const double r = std::nearbyint(deflection_rad / kDeflectionLsbRad);
+  const auto max = static_cast<double>(raw_max(kDeflectionBits));
+  if (r > max || r < -max) return Status::out_of_range;  // commands never saturate: refused
+  lsb = static_cast<std::int32_t>(r);
   return Status::ok;
 }
 
 Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept {
-  std::int16_t raw = 0;
-  bool sat = false;
+  std::int32_t raw = 0;
   if (m.index >= kActuatorCount || !std::isfinite(m.deflection_rad)) return Status::invalid_argument;
-  if (!to_raw(m.deflection_rad, kDeflectionLsbRad, true, raw, sat)) return Status::out_of_range;
+  if (deflection_lsb(m.deflection_rad, raw) != Status::ok) return Status::out_of_range;
   begin(out, kActuatorBaseId + m.index, kActuatorLen);
-  put_i16(out, 2, raw);
+  put_field(out, kDeflectionField.start, kDeflectionField.width,
+            static_cast<std::uint32_t>(raw) & ((1U << kDeflectionBits) - 1U));
   seal(out, counter, m.keepalive ? kFlagKeepalive : 0);
   return Status::ok;
 }
@@ -126,8 +161,8 @@ Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noe
 Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noexcept {
   const Status s = verify(f, is_actuator_id(f.id) ? f.id : kActuatorBaseId, kActuatorLen, kFlagKeepalive);
   if (s != Status::ok) return s;
-  const std::int16_t raw = get_i16(f, 2);
-  if (raw == kRawNotAvailable) return Status::value_not_available;
+  const std::int32_t raw = get_signed(f, kDeflectionField);
+  if (raw == -raw_max(kDeflectionBits) - 1) return Status::value_not_available;
   m.index = static_cast<std::uint8_t>(f.id - kActuatorBaseId);
   m.deflection_rad = static_cast<double>(raw) * kDeflectionLsbRad;
   m.keepalive = (flags_of(f) & kFlagKeepalive) != 0;
@@ -136,37 +171,38 @@ Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noex
 }
 
 Status encode(const SensorAttitude& m, std::uint8_t counter, CanFrame& out) noexcept {
-  const double v[3] = {m.phi_rad, m.theta_rad, m.psi_rad};
-  return encode_triple(kSensorAttitudeId, v, kAttitudeLsbRad, counter, out);
+  const double v[2] = {m.phi_rad, m.theta_rad};
+  return encode_fields(kSensorAttitudeId, v, kAttitudeFields, counter, out, kSampleSeqStart, kSampleSeqBits,
+                       m.sample_seq);
 }
 Status encode(const SensorRates& m, std::uint8_t counter, CanFrame& out) noexcept {
   const double v[3] = {m.p_rad_s, m.q_rad_s, m.r_rad_s};
-  return encode_triple(kSensorRatesId, v, kRateLsbRadS, counter, out);
+  return encode_fields(kSensorRatesId, v, kRateFields, counter, out);
 }
-Status encode(const SensorVelocity& m, std::uint8_t counter, CanFrame& out) noexcept {
-  const double v[2] = {m.v_m_s, m.w_m_s};
-  return encode_triple(kSensorVelocityId, v, kVelocityLsbMS, counter, out, 6, m.sample_seq);
+Status encode(const SensorPsiVelocity& m, std::uint8_t counter, CanFrame& out) noexcept {
+  const double v[3] = {m.psi_rad, m.v_m_s, m.w_m_s};
+  return encode_fields(kSensorPsiVelocityId, v, kPsiVelocityFields, counter, out);
 }
 
 Status decode(const CanFrame& f, SensorAttitude& m, std::uint8_t& counter) noexcept {
-  double v[3];
+  double v[2];
   bool sat = false;
-  const Status s = decode_triple(f, kSensorAttitudeId, kAttitudeLsbRad, v, sat, counter);
-  if (s == Status::ok) m = {v[0], v[1], v[2], sat};
+  const Status s = decode_fields(f, kSensorAttitudeId, kAttitudeFields, v, sat, counter);
+  if (s == Status::ok) m = {v[0], v[1], static_cast<std::uint8_t>(get_field(f, kSampleSeqStart, kSampleSeqBits)), sat};
   return s;
 }
 Status decode(const CanFrame& f, SensorRates& m, std::uint8_t& counter) noexcept {
   double v[3];
   bool sat = false;
-  const Status s = decode_triple(f, kSensorRatesId, kRateLsbRadS, v, sat, counter);
+  const Status s = decode_fields(f, kSensorRatesId, kRateFields, v, sat, counter);
   if (s == Status::ok) m = {v[0], v[1], v[2], sat};
   return s;
 }
-Status decode(const CanFrame& f, SensorVelocity& m, std::uint8_t& counter) noexcept {
-  double v[2];
+Status decode(const CanFrame& f, SensorPsiVelocity& m, std::uint8_t& counter) noexcept {
+  double v[3];
   bool sat = false;
-  const Status s = decode_triple(f, kSensorVelocityId, kVelocityLsbMS, v, sat, counter);
-  if (s == Status::ok) m = {v[0], v[1], get_u16(f, 6), sat};
+  const Status s = decode_fields(f, kSensorPsiVelocityId, kPsiVelocityFields, v, sat, counter);
+  if (s == Status::ok) m = {v[0], v[1], v[2], sat};
   return s;
 }
 

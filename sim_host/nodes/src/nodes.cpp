@@ -10,9 +10,9 @@ namespace can = svfc::hal::can;
 SensorSample sample_of(const State& x, std::uint16_t seq) {
   SensorSample s;
   s.attitude = {std::remainder(x(kPhi), 2 * M_PI), std::remainder(x(kTheta), 2 * M_PI),
-                std::remainder(x(kPsi), 2 * M_PI), false};
+                static_cast<std::uint8_t>(seq & 0xFFU), false};
   s.rates = {x(kP), x(kQ), x(kR), false};
-  s.velocity = {x(kV), x(kW), seq, false};
+  s.velocity = {std::remainder(x(kPsi), 2 * M_PI), x(kV), x(kW), false};
   return s;
 }
 
@@ -50,7 +50,7 @@ double SensorNoise::gauss() {
 
 void SensorNoise::apply(SensorSample& s) {
   if (!c_.noisy()) return;
-  double* att[3] = {&s.attitude.phi_rad, &s.attitude.theta_rad, &s.attitude.psi_rad};
+  double* att[3] = {&s.attitude.phi_rad, &s.attitude.theta_rad, &s.velocity.psi_rad};
   double* rate[3] = {&s.rates.p_rad_s, &s.rates.q_rad_s, &s.rates.r_rad_s};
   double* vel[2] = {&s.velocity.v_m_s, &s.velocity.w_m_s};
   for (std::size_t i = 0; i < 3; ++i)

@@ -87,8 +87,9 @@ CanFrame malformed(long n, const CanFrame& last_actuator, const CanFrame& last_s
       break;
     case 4: {  // the raw "not available" value with a valid CRC
       f = last_actuator;
-      f.data[2] = 0x00;
-      f.data[3] = 0x80;
+      f.data[2] = 0x00;  // -2^23 in the 24-bit deflection field
+      f.data[3] = 0x00;
+      f.data[4] = 0x80;
       f.data[0] = can::frame_crc(f);
       break;
     }

@@ -440,11 +440,11 @@ Registry<C> build_firmware_registry() {
   r.add(array_key<C, 5>("node.safe_command_rad", "command sent on entering failsafe: cavitator, fins 1-4",
                         SVFC_REF(node.safe_command_rad), {-32.0, 32.0, true, true}));
   r.add({"node.deadband_lsb",
-         "on an event, send only to actuators whose command moved by >= this many 1e-3 rad LSB (whole number, 0: "
+         "on an event, send only to actuators whose command moved by >= this many 1e-5 rad LSB (whole number, 0: "
          "all)",
          [](C& c, std::string_view v) {
            double x = 0.0;
-           std::string why = parse_number(v, {0.0, 65535.0, true, true}, x);
+           std::string why = parse_number(v, {0.0, 8388607.0, true, true}, x);
            if (why.empty() && x != std::floor(x)) why = "must be a whole number of LSB";
            if (why.empty()) c.node.deadband_lsb = x;
            return why;

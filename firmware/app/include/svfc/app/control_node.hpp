@@ -53,7 +53,7 @@ struct NodeConfig {
   std::uint32_t status_steps = 100;         ///< Status frame period (100 ms at 1 kHz).
   std::uint32_t sensor_timeout_steps = 20;  ///< Older samples are not used; the command is held (degraded).
   std::uint32_t failsafe_steps = 100;       ///< Degraded this long: failsafe (100 ms at 1 kHz).
-  /// On an event, an actuator gets a frame only when its quantised command (LSB of ACT_CMD, 1e-3 rad) differs
+  /// On an event, an actuator gets a frame only when its quantised command (LSB of ACT_CMD, 1e-5 rad) differs
   /// from the last one sent to it by at least this many LSB; 0 sends every actuator on every event.
   std::uint32_t deadband_lsb = 1;
   /// Sent once on entering failsafe, clamped to the controller's limits.travel_rad.
@@ -127,14 +127,14 @@ template <typename T> class ControlNode {
     std::size_t i = 0;
     SensorAttitude att{};
     SensorRates rate{};
-    SensorVelocity vel{};
+    SensorPsiVelocity vel{};
     if (f.id == kSensorAttitudeId && !f.extended) {
       s = decode(f, att, ctr);
       i = 0;
     } else if (f.id == kSensorRatesId && !f.extended) {
       s = decode(f, rate, ctr);
       i = 1;
-    } else if (f.id == kSensorVelocityId && !f.extended) {
+    } else if (f.id == kSensorPsiVelocityId && !f.extended) {
       s = decode(f, vel, ctr);
       i = 2;
     } else if (!f.extended && (is_actuator_id(f.id) || f.id == kFirmwareStatusId)) {
@@ -143,7 +143,8 @@ template <typename T> class ControlNode {
       (void)counters_.rejects.add(f.extended ? Status::bad_format : Status::unknown_id);
       return false;
     }
-    if (s == Status::ok && i == 0 && !(within_pi(att.phi_rad) && within_pi(att.theta_rad) && within_pi(att.psi_rad))) {
+    if (s == Status::ok &&
+        ((i == 0 && !(within_pi(att.phi_rad) && within_pi(att.theta_rad))) || (i == 2 && !within_pi(vel.psi_rad)))) {
       s = Status::out_of_range;  // an AHRS reports wrapped angles: beyond pi is a broken sensor, not attitude
     }
     if (s == Status::ok) s = seq_[i].check(ctr);
@@ -158,11 +159,11 @@ template <typename T> class ControlNode {
     ctr_[i] = ctr;
     got_[i] = true;
     if (got_[0] && got_[1] && got_[2] && ctr_[0] == ctr_[1] && ctr_[1] == ctr_[2]) {
-      sample_.euler_rad = core::Vec3<T>(T(att_.phi_rad), T(att_.theta_rad), T(att_.psi_rad));
+      sample_.euler_rad = core::Vec3<T>(T(att_.phi_rad), T(att_.theta_rad), T(vel_.psi_rad));
       sample_.omega_body_rad_s = core::Vec3<T>(T(rate_.p_rad_s), T(rate_.q_rad_s), T(rate_.r_rad_s));
       sample_.v_body_m_s = T(vel_.v_m_s);
       sample_.w_body_m_s = T(vel_.w_m_s);
-      sample_seq_ = vel_.sample_seq;
+      sample_seq_ = att_.sample_seq;
       have_sample_ = true;
       got_[0] = got_[1] = got_[2] = false;
       ++counters_.samples;
@@ -236,6 +237,7 @@ template <typename T> class ControlNode {
 
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] const core::StepResult<T>& last_result() const noexcept { return controller_.last(); }
+  /// The sample sequence number of the last complete sample (SENS_ATTITUDE.SampleSeq, modulo 256).
   [[nodiscard]] std::uint16_t last_sample_seq() const noexcept { return sample_seq_; }
   [[nodiscard]] Mode mode() const noexcept { return mode_; }
   /// The frames the last step() put on the bus, in order.
@@ -265,7 +267,7 @@ template <typename T> class ControlNode {
       const hal::can::ActuatorCommand cmd{i, static_cast<double>(u(i)), false};
       if (hal::can::deflection_lsb(cmd.deflection_rad, lsb[i]) != Status::ok ||
           hal::can::encode(cmd, act_ctr_[i], frames[i]) != Status::ok) {
-        // Not representable (outside +-32.767 rad or not finite): hold the previous command.
+        // Not representable (outside +-83.88607 rad or not finite): hold the previous command.
         ++out.tx_failures;
         ++counters_.tx_failures;
         return;
@@ -358,7 +360,7 @@ template <typename T> class ControlNode {
 
   hal::can::SensorAttitude att_{};
   hal::can::SensorRates rate_{};
-  hal::can::SensorVelocity vel_{};
+  hal::can::SensorPsiVelocity vel_{};
   hal::can::SequenceCheck seq_[3]{};
   std::uint8_t ctr_[3]{};
   bool got_[3]{};

@@ -18,7 +18,7 @@ namespace svsim {
 struct SensorSample {
   svfc::hal::can::SensorAttitude attitude;
   svfc::hal::can::SensorRates rates;
-  svfc::hal::can::SensorVelocity velocity;
+  svfc::hal::can::SensorPsiVelocity velocity;  ///< psi travels with v and w (protocol.hpp)
 };
 
 [[nodiscard]] SensorSample sample_of(const State& x, std::uint16_t seq);
@@ -50,7 +50,7 @@ class SensorNoise {
 /// What the firmware sees of a sample after the codec (encode then decode): the quantised measurement.
 template <typename T> [[nodiscard]] svfc::core::Measurement<T> measurement_of(const SensorSample& s) {
   svfc::core::Measurement<T> m;
-  m.euler_rad = svfc::core::Vec3<T>(T(s.attitude.phi_rad), T(s.attitude.theta_rad), T(s.attitude.psi_rad));
+  m.euler_rad = svfc::core::Vec3<T>(T(s.attitude.phi_rad), T(s.attitude.theta_rad), T(s.velocity.psi_rad));
   m.omega_body_rad_s = svfc::core::Vec3<T>(T(s.rates.p_rad_s), T(s.rates.q_rad_s), T(s.rates.r_rad_s));
   m.v_body_m_s = T(s.velocity.v_m_s);
   m.w_body_m_s = T(s.velocity.w_m_s);

@@ -6,16 +6,25 @@
 // 1..len-1 (as AUTOSAR E2E profile 1); byte 1 bits 0-3 = alive counter (0..15, +1 per frame per ID),
 // bits 4-7 = flags; signals little-endian (Intel) two's complement from byte 2.
 //
-// | ID          | frame              | len | signals (raw int16 unless noted)                       |
-// | 0x0A0       | ACT_CMD_CAV        | 4   | deflection_rad, LSB 1e-3 rad, +-32.767 rad             |
-// | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 4   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)   |
-// | 0x110       | SENS_ATTITUDE      | 8   | phi, theta, psi, LSB 1e-4 rad, +-3.2767 rad            |
-// | 0x111       | SENS_RATES         | 8   | p, q, r, LSB 1e-3 rad/s, +-32.767 rad/s                |
-// | 0x112       | SENS_VELOCITY      | 8   | v, w, LSB 1e-2 m/s, +-327.67 m/s; sample_seq uint16    |
-// | 0x1F0       | FC_STATUS          | 8   | status u8, mode u8, events u16, rx_rejected u16        |
-// Raw -32768 (0x8000) is "not available" and always rejected. Actuator flag bit 4: keepalive (a repeat of
-// the held command, not a new event). Sensor flag bit 4: a value was saturated at the range limit.
-// The three sensor frames of one sample carry the same alive counter; that is how a receiver groups them.
+// | ID          | frame              | len | signals (bit start|width, two's complement unless noted)      |
+// | 0x0A0       | ACT_CMD_CAV        | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad              |
+// | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 4   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)           |
+// | 0x110       | SENS_ATTITUDE      | 8   | phi 16|20, theta 36|20, LSB 1e-5 rad, +-5.24287 rad;            |
+// |             |                    |     | sample_seq 56|8 unsigned (mod 256)                              |
+// | 0x111       | SENS_RATES         | 8   | p 16|16, q 32|16, r 48|16, LSB 1e-3 rad/s, +-32.767 rad/s        |
+// | 0x112       | SENS_PSI_VELOCITY  | 8   | psi 16|20, LSB 1e-5 rad, +-5.24287 rad; v 36|14, w 50|14,        |
+// |             |                    |     | LSB 1e-2 m/s, +-81.91 m/s                                       |
+// | 0x1F0       | FC_STATUS          | 8   | status u8, mode u8, events u16, rx_rejected u16                 |
+// The most negative raw value of a signed field (0x8000 for 16 bits, -2^23 for 24, -2^19 for 20, -2^13 for 14) is "not
+// available" and always rejected. Actuator flag bit 4: keepalive (a repeat of the held command, not a new
+// event). Sensor flag bit 4: a value was saturated at the range limit.
+// Why this packing (docs/traffic.md): the attitude LSB feeds the trigger through S = e2 + P e1 (chi2 P =
+// 30000 1/s^2 on roll), so the angles need 1e-5 rad (at 1e-4 rad the bus raised paper-4.1's trigger ratio
+// from 39.12 % to 58.04 %); the rates' 1 mrad/s does not (chi2 + P = 370 1/s). Three classic frames hold 144
+// bits: 3 x 20 (angles) + 3 x 16 (rates) + 2 x 14 (v, w) + 8 (sequence) = 144. psi therefore travels with
+// the velocities. The commands' LSB feeds the trigger too (through the plant: 1 mrad of fin is a sizeable
+// moment), so deflections have 1e-5 rad in 24 bits. The three sensor frames of one sample carry the same alive counter;
+// that is how a receiver groups them.
 #pragma once
 
 #include <cstdint>
@@ -29,19 +38,30 @@ inline constexpr std::uint32_t kActuatorBaseId = 0x0A0;
 inline constexpr std::uint32_t kActuatorCount = 5;
 inline constexpr std::uint32_t kSensorAttitudeId = 0x110;
 inline constexpr std::uint32_t kSensorRatesId = 0x111;
-inline constexpr std::uint32_t kSensorVelocityId = 0x112;
+inline constexpr std::uint32_t kSensorPsiVelocityId = 0x112;
 inline constexpr std::uint32_t kFirmwareStatusId = 0x1F0;
 
-inline constexpr std::uint8_t kActuatorLen = 4;
+inline constexpr std::uint8_t kActuatorLen = 5;
 inline constexpr std::uint8_t kSensorLen = 8;
 inline constexpr std::uint8_t kStatusLen = 8;
 
-inline constexpr double kDeflectionLsbRad = 1e-3;
-inline constexpr double kAttitudeLsbRad = 1e-4;
+inline constexpr double kDeflectionLsbRad = 1e-5;
+inline constexpr double kAttitudeLsbRad = 1e-5;
 inline constexpr double kRateLsbRadS = 1e-3;
 inline constexpr double kVelocityLsbMS = 1e-2;
+/// Field widths in bits (each field little-endian from its start bit, as the DBC's @1).
+inline constexpr unsigned kDeflectionBits = 24;
+inline constexpr unsigned kAttitudeBits = 20;
+inline constexpr unsigned kRateBits = 16;
+inline constexpr unsigned kVelocityBits = 14;
+inline constexpr unsigned kSampleSeqBits = 8;
+/// The raw value "not available" of a 16-bit field (every signed field: -2^(width-1)).
 inline constexpr std::int16_t kRawNotAvailable = -32768;
-inline constexpr std::int32_t kRawMax = 32767;
+/// The largest raw value of a signed field of `width` bits (the smallest is its negative).
+[[nodiscard]] constexpr std::int32_t raw_max(unsigned width) noexcept {
+  return static_cast<std::int32_t>((1UL << (width - 1U)) - 1UL);
+}
+inline constexpr std::int32_t kRawMax = raw_max(16);
 
 inline constexpr std::uint8_t kFlagKeepalive = 0x1;  ///< Actuator frames (flags nibble bit 0).
 inline constexpr std::uint8_t kFlagSaturated = 0x1;  ///< Sensor frames.
@@ -59,17 +79,19 @@ struct ActuatorCommand {
   bool keepalive = false;
 };
 
+/// SENS_ATTITUDE: roll and pitch, and the sample's sequence number (mod 256).
 struct SensorAttitude {
-  double phi_rad = 0.0, theta_rad = 0.0, psi_rad = 0.0;
+  double phi_rad = 0.0, theta_rad = 0.0;
+  std::uint8_t sample_seq = 0;
   bool saturated = false;
 };
 struct SensorRates {
   double p_rad_s = 0.0, q_rad_s = 0.0, r_rad_s = 0.0;
   bool saturated = false;
 };
-struct SensorVelocity {
-  double v_m_s = 0.0, w_m_s = 0.0;
-  std::uint16_t sample_seq = 0;
+/// SENS_PSI_VELOCITY: yaw and the body velocities v, w.
+struct SensorPsiVelocity {
+  double psi_rad = 0.0, v_m_s = 0.0, w_m_s = 0.0;
   bool saturated = false;
 };
 /// FC_STATUS.Mode bits: 0 trigger enabled, 1 sample stale, 2 command held (last status not ok), 3-4 the
@@ -89,16 +111,16 @@ struct FirmwareStatus {
 
 /// The raw value (in LSB of kDeflectionLsbRad, rounded to nearest) that an ACT_CMD frame carries for the
 /// deflection: what a receiver applies, so that a sender can tell whether a new command changes anything.
-/// invalid_argument when not finite, out_of_range outside +-32.767 rad (the same checks as encode()). O(1).
+/// invalid_argument when not finite, out_of_range outside +-83.88607 rad (the same checks as encode()). O(1).
 [[nodiscard]] Status deflection_lsb(double deflection_rad, std::int32_t& lsb) noexcept;
 
 // Encoders: fill `out` completely (ID, len, CRC, counter). Cost O(len). On failure nothing is written.
-/// invalid_argument when index > 4 or the value is not finite; out_of_range outside +-32.767 rad.
+/// invalid_argument when index > 4 or the value is not finite; out_of_range outside +-83.88607 rad (24 bits).
 [[nodiscard]] Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept;
 /// Sensor values outside their range are saturated and flagged; non-finite values are invalid_argument.
 [[nodiscard]] Status encode(const SensorAttitude& m, std::uint8_t counter, CanFrame& out) noexcept;
 [[nodiscard]] Status encode(const SensorRates& m, std::uint8_t counter, CanFrame& out) noexcept;
-[[nodiscard]] Status encode(const SensorVelocity& m, std::uint8_t counter, CanFrame& out) noexcept;
+[[nodiscard]] Status encode(const SensorPsiVelocity& m, std::uint8_t counter, CanFrame& out) noexcept;
 [[nodiscard]] Status encode(const FirmwareStatus& m, std::uint8_t counter, CanFrame& out) noexcept;
 
 // Decoders: on success fill `m` and `counter`; on failure `m` is untouched and the Status says exactly why,
@@ -110,7 +132,7 @@ struct FirmwareStatus {
 [[nodiscard]] Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorAttitude& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorRates& m, std::uint8_t& counter) noexcept;
-[[nodiscard]] Status decode(const CanFrame& f, SensorVelocity& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, SensorPsiVelocity& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, FirmwareStatus& m, std::uint8_t& counter) noexcept;
 
 /// The CRC byte a frame must carry (over data ID and bytes 1..len-1; len is capped at 64).
