@@ -79,7 +79,7 @@ TEST(Hil, LockstepMatchesTheInProcessRunExactly) {
   EXPECT_EQ(can["accounting"]["simulator_to_firmware"]["missing_at_firmware"], 0);
   EXPECT_EQ(can["accounting"]["unknown_received"], 0);
   const std::string log = slurp(h + "/candump.log");
-  EXPECT_TRUE(std::regex_search(log, std::regex(R"(\(\d{10}\.\d{6}\) vcan0 0A0#[0-9A-F]{8}\n)")));
+  EXPECT_TRUE(std::regex_search(log, std::regex(R"(\(\d{10}\.\d{6}\) vcan0 0A0#[0-9A-F]{10}\n)")));
   EXPECT_TRUE(std::regex_search(log, std::regex(R"(\(\d{10}\.\d{6}\) vcan0 110#[0-9A-F]{16}\n)")));
 }
 
