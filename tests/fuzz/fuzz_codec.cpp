@@ -75,12 +75,32 @@ Status expected_header(const CanFrame& f, bool id_ok, std::uint8_t len, unsigned
   return Status::ok;
 }
 
-std::int16_t raw_at(const CanFrame& f, std::size_t at) {
-  return static_cast<std::int16_t>(static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8U)));
+/// A signal as protocol.hpp's table states it: start bit, width (little-endian, two's complement), LSB.
+struct RefField {
+  unsigned start, width;
+  double lsb;
+};
+constexpr RefField kRefDeflection{16, 24, 1e-5};
+constexpr RefField kRefAttitude[2] = {{16, 20, 1e-5}, {36, 20, 1e-5}};  // phi, theta; sample_seq at 56, 8 bits
+constexpr RefField kRefRates[3] = {{16, 16, 1e-3}, {32, 16, 1e-3}, {48, 16, 1e-3}};
+constexpr RefField kRefPsiVelocity[3] = {{16, 20, 1e-5}, {36, 14, 1e-2}, {50, 14, 1e-2}};  // psi, v, w
+
+/// The field's raw value, bit by bit, sign-extended.
+std::int64_t field_at(const CanFrame& f, const RefField& d) {
+  std::int64_t raw = 0;
+  for (unsigned b = 0; b < d.width; ++b) {
+    const unsigned bit = d.start + b;
+    raw |= static_cast<std::int64_t>((f.data[bit / 8U] >> (bit % 8U)) & 1U) << b;
+  }
+  if ((raw >> (d.width - 1U)) != 0) raw -= std::int64_t{1} << d.width;
+  return raw;
 }
 std::uint16_t u16_at(const CanFrame& f, std::size_t at) {
   return static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8U));
 }
+/// The raw value "not available" and the largest raw value of a field.
+std::int64_t not_available(const RefField& d) { return -(std::int64_t{1} << (d.width - 1U)); }
+double raw_limit(const RefField& d) { return static_cast<double>((std::int64_t{1} << (d.width - 1U)) - 1); }
 std::uint8_t counter_of(const CanFrame& f) { return static_cast<std::uint8_t>(f.data[1] & 0x0FU); }
 bool flag_of(const CanFrame& f) { return ((f.data[1] >> 4U) & 0x1U) != 0; }
 
@@ -115,7 +135,8 @@ void decode_all(const CanFrame& f) {
     std::uint8_t ctr = kSentinelCounter;
     const Status s = can::decode(f, m, ctr);
     Status e = expected_header(f, can::is_actuator_id(f.id), can::kActuatorLen, can::kFlagKeepalive);
-    if (e == Status::ok && raw_at(f, 2) == can::kRawNotAvailable) e = Status::value_not_available;
+    if (e == Status::ok && field_at(f, kRefDeflection) == not_available(kRefDeflection))
+      e = Status::value_not_available;
     FUZZ_CHECK(s == e, "actuator decode: " + got(s, e) + " for " + what);
     if (s != Status::ok) {
       FUZZ_CHECK(m.index == sentinel.index && m.deflection_rad == sentinel.deflection_rad &&
@@ -124,7 +145,7 @@ void decode_all(const CanFrame& f) {
     } else {
       ++accepted;
       FUZZ_CHECK(m.index == f.id - can::kActuatorBaseId, what);
-      FUZZ_CHECK(m.deflection_rad == static_cast<double>(raw_at(f, 2)) * can::kDeflectionLsbRad, what);
+      FUZZ_CHECK(m.deflection_rad == static_cast<double>(field_at(f, kRefDeflection)) * kRefDeflection.lsb, what);
       FUZZ_CHECK(m.keepalive == flag_of(f) && ctr == counter_of(f), what);
       CanFrame g;
       FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "an accepted command does not encode again: " + what);
@@ -132,7 +153,7 @@ void decode_all(const CanFrame& f) {
     }
   }
 
-  const auto sensor = [&](std::uint32_t id, std::size_t n, double lsb, auto decoded, const char* name) {
+  const auto sensor = [&](std::uint32_t id, std::size_t n, const RefField* fields, auto decoded, const char* name) {
     std::uint8_t ctr = kSentinelCounter;
     double v[3] = {0, 0, 0};
     bool sat = false;
@@ -142,7 +163,7 @@ void decode_all(const CanFrame& f) {
     const Status s = decoded(ctr, v, sat, seq, untouched, again);
     Status e = expected_header(f, f.id == id, can::kSensorLen, can::kFlagSaturated);
     for (std::size_t i = 0; i < n && e == Status::ok; ++i) {
-      if (raw_at(f, 2 + 2 * i) == can::kRawNotAvailable) e = Status::value_not_available;
+      if (field_at(f, fields[i]) == not_available(fields[i])) e = Status::value_not_available;
     }
     FUZZ_CHECK(s == e, std::string(name) + " decode: " + got(s, e) + " for " + what);
     if (s != Status::ok) {
@@ -151,10 +172,10 @@ void decode_all(const CanFrame& f) {
     }
     ++accepted;
     for (std::size_t i = 0; i < n; ++i) {
-      FUZZ_CHECK(v[i] == static_cast<double>(raw_at(f, 2 + 2 * i)) * lsb, std::string(name) + ": " + what);
+      FUZZ_CHECK(v[i] == static_cast<double>(field_at(f, fields[i])) * fields[i].lsb, std::string(name) + ": " + what);
     }
     FUZZ_CHECK(sat == flag_of(f) && ctr == counter_of(f), std::string(name) + ": " + what);
-    if (id == can::kSensorVelocityId) FUZZ_CHECK(seq == u16_at(f, 6), "sample_seq: " + what);
+    if (id == can::kSensorAttitudeId) FUZZ_CHECK(seq == f.data[7], "sample_seq: " + what);
     // Encoding the decoded values gives the same signals and counter (the saturated flag is the encoder's to set).
     FUZZ_CHECK(
         again.id == f.id && again.len == f.len && same_bytes(f, again, 2, 8) && counter_of(again) == counter_of(f),
@@ -163,20 +184,20 @@ void decode_all(const CanFrame& f) {
   };
 
   sensor(
-      can::kSensorAttitudeId, 3, can::kAttitudeLsbRad,
-      [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t&, bool& untouched, CanFrame& again) {
-        const can::SensorAttitude sentinel{1.5, -2.5, 3.0, true};
+      can::kSensorAttitudeId, 2, kRefAttitude,
+      [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t& seq, bool& untouched, CanFrame& again) {
+        const can::SensorAttitude sentinel{1.5, -2.5, 77, true};
         can::SensorAttitude m = sentinel;
         const Status s = can::decode(f, m, ctr);
         untouched = m.phi_rad == sentinel.phi_rad && m.theta_rad == sentinel.theta_rad &&
-                    m.psi_rad == sentinel.psi_rad && m.saturated == sentinel.saturated;
-        v[0] = m.phi_rad, v[1] = m.theta_rad, v[2] = m.psi_rad, sat = m.saturated;
+                    m.sample_seq == sentinel.sample_seq && m.saturated == sentinel.saturated;
+        v[0] = m.phi_rad, v[1] = m.theta_rad, seq = m.sample_seq, sat = m.saturated;
         if (s == Status::ok) FUZZ_CHECK(can::encode(m, ctr, again) == Status::ok, "attitude encode");
         return s;
       },
       "attitude");
   sensor(
-      can::kSensorRatesId, 3, can::kRateLsbRadS,
+      can::kSensorRatesId, 3, kRefRates,
       [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t&, bool& untouched, CanFrame& again) {
         const can::SensorRates sentinel{1.5, -2.5, 3.0, true};
         can::SensorRates m = sentinel;
@@ -189,18 +210,18 @@ void decode_all(const CanFrame& f) {
       },
       "rates");
   sensor(
-      can::kSensorVelocityId, 2, can::kVelocityLsbMS,
-      [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t& seq, bool& untouched, CanFrame& again) {
-        const can::SensorVelocity sentinel{1.5, -2.5, 777, true};
-        can::SensorVelocity m = sentinel;
+      can::kSensorPsiVelocityId, 3, kRefPsiVelocity,
+      [&f](std::uint8_t& ctr, double* v, bool& sat, std::uint16_t&, bool& untouched, CanFrame& again) {
+        const can::SensorPsiVelocity sentinel{1.5, -2.5, 3.0, true};
+        can::SensorPsiVelocity m = sentinel;
         const Status s = can::decode(f, m, ctr);
-        untouched = m.v_m_s == sentinel.v_m_s && m.w_m_s == sentinel.w_m_s && m.sample_seq == sentinel.sample_seq &&
+        untouched = m.psi_rad == sentinel.psi_rad && m.v_m_s == sentinel.v_m_s && m.w_m_s == sentinel.w_m_s &&
                     m.saturated == sentinel.saturated;
-        v[0] = m.v_m_s, v[1] = m.w_m_s, seq = m.sample_seq, sat = m.saturated;
-        if (s == Status::ok) FUZZ_CHECK(can::encode(m, ctr, again) == Status::ok, "velocity encode");
+        v[0] = m.psi_rad, v[1] = m.v_m_s, v[2] = m.w_m_s, sat = m.saturated;
+        if (s == Status::ok) FUZZ_CHECK(can::encode(m, ctr, again) == Status::ok, "psi/velocity encode");
         return s;
       },
-      "velocity");
+      "psi/velocity");
 
   {  // Firmware status.
     const can::FirmwareStatus sentinel{Status::io_error, 0xEE, 0xBEEF, 0xCAFE};
@@ -248,10 +269,11 @@ bool is_poisoned(const CanFrame& f) {
   return f.id == p.id && f.len == p.len && f.data == p.data;
 }
 
-/// The quantised raw value: nearest LSB, ties to even (the codec's rounding); saturated at +-32767 when `clamp`.
-double quantised(double v, double lsb, bool clamp, bool& saturated) {
-  const double r = std::nearbyint(v / lsb);
-  const double max = can::kRawMax;
+/// The quantised raw value: nearest LSB, ties to even (the codec's rounding); saturated at the field's largest
+/// raw value when `clamp`.
+double quantised(double v, const RefField& d, bool clamp, bool& saturated) {
+  const double r = std::nearbyint(v / d.lsb);
+  const double max = raw_limit(d);
   if (clamp && (r > max || r < -max)) {
     saturated = true;
     return r > 0 ? max : -max;
@@ -269,9 +291,9 @@ void round_trip(svfc::fuzz::Input& in) {
                                    in.flag()};
       const Status s = can::encode(m, counter, f);
       bool sat = false;
-      const double r = quantised(m.deflection_rad, can::kDeflectionLsbRad, false, sat);
+      const double r = quantised(m.deflection_rad, kRefDeflection, false, sat);
       const Status e = m.index >= can::kActuatorCount || !std::isfinite(m.deflection_rad) ? Status::invalid_argument
-                       : std::abs(r) > can::kRawMax                                       ? Status::out_of_range
+                       : std::abs(r) > raw_limit(kRefDeflection)                          ? Status::out_of_range
                                                                                           : Status::ok;
       FUZZ_CHECK(s == e, "actuator encode of " + std::to_string(m.deflection_rad) + ": " + got(s, e));
       if (s != Status::ok) {
@@ -292,17 +314,18 @@ void round_trip(svfc::fuzz::Input& in) {
     case 1:
     case 2:
     case 3: {
-      static constexpr std::uint32_t kIds[] = {can::kSensorAttitudeId, can::kSensorRatesId, can::kSensorVelocityId};
-      static constexpr double kLsb[] = {can::kAttitudeLsbRad, can::kRateLsbRadS, can::kVelocityLsbMS};
+      static constexpr std::uint32_t kIds[] = {can::kSensorAttitudeId, can::kSensorRatesId, can::kSensorPsiVelocityId};
+      static constexpr const RefField* kFields[] = {kRefAttitude, kRefRates, kRefPsiVelocity};
       const std::size_t k = which - 1U;
-      const std::size_t n = k == 2 ? 2 : 3;
+      const std::size_t n = k == 0 ? 2 : 3;
+      const RefField* fields = kFields[k];
       double v[3];
-      for (double& x : v) x = in.value(kLsb[k]);
-      const std::uint16_t seq = in.u16();
+      for (std::size_t i = 0; i < 3; ++i) v[i] = in.value(fields[i < n ? i : 0].lsb);
+      const auto seq = static_cast<std::uint8_t>(in.u16() & 0xFFU);
       Status s = Status::ok;
-      if (k == 0) s = can::encode(can::SensorAttitude{v[0], v[1], v[2], in.flag()}, counter, f);
+      if (k == 0) s = can::encode(can::SensorAttitude{v[0], v[1], seq, in.flag()}, counter, f);
       if (k == 1) s = can::encode(can::SensorRates{v[0], v[1], v[2], in.flag()}, counter, f);
-      if (k == 2) s = can::encode(can::SensorVelocity{v[0], v[1], seq, in.flag()}, counter, f);
+      if (k == 2) s = can::encode(can::SensorPsiVelocity{v[0], v[1], v[2], in.flag()}, counter, f);
       bool finite = true;
       for (std::size_t i = 0; i < n; ++i) finite = finite && std::isfinite(v[i]);
       const Status e = finite ? Status::ok : Status::invalid_argument;
@@ -313,7 +336,7 @@ void round_trip(svfc::fuzz::Input& in) {
       }
       bool sat = false;
       double r[3];
-      for (std::size_t i = 0; i < n; ++i) r[i] = quantised(v[i], kLsb[k], true, sat);
+      for (std::size_t i = 0; i < n; ++i) r[i] = quantised(v[i], fields[i], true, sat);
       check_encoded(f, kIds[k], can::kSensorLen, counter, sat);
       std::uint8_t c = 0;
       double d[3] = {0, 0, 0};
@@ -322,21 +345,21 @@ void round_trip(svfc::fuzz::Input& in) {
       if (k == 0) {
         can::SensorAttitude m;
         ds = can::decode(f, m, c);
-        d[0] = m.phi_rad, d[1] = m.theta_rad, d[2] = m.psi_rad, dsat = m.saturated;
+        d[0] = m.phi_rad, d[1] = m.theta_rad, dsat = m.saturated;
+        FUZZ_CHECK(m.sample_seq == seq, "sample_seq round trip");
       } else if (k == 1) {
         can::SensorRates m;
         ds = can::decode(f, m, c);
         d[0] = m.p_rad_s, d[1] = m.q_rad_s, d[2] = m.r_rad_s, dsat = m.saturated;
       } else {
-        can::SensorVelocity m;
+        can::SensorPsiVelocity m;
         ds = can::decode(f, m, c);
-        d[0] = m.v_m_s, d[1] = m.w_m_s, dsat = m.saturated;
-        FUZZ_CHECK(m.sample_seq == seq, "sample_seq round trip");
+        d[0] = m.psi_rad, d[1] = m.v_m_s, d[2] = m.w_m_s, dsat = m.saturated;
       }
       FUZZ_CHECK(ds == Status::ok, "decode(encode(sensor)) fails: " + describe(f));
       FUZZ_CHECK(dsat == sat && c == (counter & 0x0FU), "saturated flag or counter: " + describe(f));
       for (std::size_t i = 0; i < n; ++i) {
-        FUZZ_CHECK(d[i] == r[i] * kLsb[k], "decode(encode(x)) is not x quantised: x = " + std::to_string(v[i]));
+        FUZZ_CHECK(d[i] == r[i] * fields[i].lsb, "decode(encode(x)) is not x quantised: x = " + std::to_string(v[i]));
       }
       return;
     }

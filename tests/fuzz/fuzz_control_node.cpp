@@ -120,7 +120,7 @@ struct Model {
     int i = -1;
     if (!f.extended && f.id == can::kSensorAttitudeId) i = 0;
     if (!f.extended && f.id == can::kSensorRatesId) i = 1;
-    if (!f.extended && f.id == can::kSensorVelocityId) i = 2;
+    if (!f.extended && f.id == can::kSensorPsiVelocityId) i = 2;
     if (i < 0) {
       if (!f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId)) return false;
       reject(f.extended ? Status::bad_format : Status::unknown_id);
@@ -131,14 +131,14 @@ struct Model {
     if (i == 0) {
       can::SensorAttitude a;
       s = can::decode(f, a, c);
-      if (s == Status::ok && !(within_pi(a.phi_rad) && within_pi(a.theta_rad) && within_pi(a.psi_rad)))
-        s = Status::out_of_range;
+      if (s == Status::ok && !(within_pi(a.phi_rad) && within_pi(a.theta_rad))) s = Status::out_of_range;
     } else if (i == 1) {
       can::SensorRates r;
       s = can::decode(f, r, c);
     } else {
-      can::SensorVelocity v;
+      can::SensorPsiVelocity v;
       s = can::decode(f, v, c);
+      if (s == Status::ok && !within_pi(v.psi_rad)) s = Status::out_of_range;
     }
     const auto k = static_cast<std::size_t>(i);
     if (s == Status::ok) s = seq[k].check(c);
@@ -219,23 +219,26 @@ template <typename T> class Run {
   CanFrame sensor_frame(unsigned kind, std::uint8_t counter) {
     CanFrame f;
     const std::uint8_t sel = in_.u8();
-    // Attitude mostly within +-0.127 rad (a flyable attitude), otherwise anywhere in the frame's range.
-    const auto raw = [&](bool small) {
-      return small ? static_cast<double>(static_cast<std::int8_t>(in_.u8())) * 10.0 : static_cast<double>(in_.i16());
+    // Attitude mostly within +-0.127 rad (a flyable attitude), otherwise anywhere in +-5.24 rad (the 20-bit
+    // field's range at 1e-5 rad, beyond pi); the other values likewise in 1/10 of their LSB's range or all of it.
+    const auto raw = [&](bool small, double scale) {
+      return small ? static_cast<double>(static_cast<std::int8_t>(in_.u8())) * 100.0
+                   : static_cast<double>(in_.i16()) * scale;
     };
     Status s = Status::ok;
     if (kind == 0) {
       double v[3];
-      for (double& x : v) x = raw((sel & 0x1U) == 0) * can::kAttitudeLsbRad;
-      s = can::encode(can::SensorAttitude{v[0], v[1], v[2], false}, counter, f);
+      for (double& x : v) x = raw((sel & 0x1U) == 0, 16.0) * can::kAttitudeLsbRad;
+      s = can::encode(can::SensorAttitude{v[0], v[1], static_cast<std::uint8_t>(seq_++ & 0xFFU), false}, counter, f);
     } else if (kind == 1) {
       double v[3];
-      for (double& x : v) x = raw((sel & 0x2U) == 0) * can::kRateLsbRadS;
+      for (double& x : v) x = raw((sel & 0x2U) == 0, 1.0) * can::kRateLsbRadS;
       s = can::encode(can::SensorRates{v[0], v[1], v[2], false}, counter, f);
     } else {
+      const double psi = raw((sel & 0x1U) == 0, 16.0) * can::kAttitudeLsbRad;
       double v[2];
-      for (double& x : v) x = raw((sel & 0x4U) == 0) * can::kVelocityLsbMS;
-      s = can::encode(can::SensorVelocity{v[0], v[1], seq_++, false}, counter, f);
+      for (double& x : v) x = raw((sel & 0x4U) == 0, 0.25) * can::kVelocityLsbMS;
+      s = can::encode(can::SensorPsiVelocity{psi, v[0], v[1], false}, counter, f);
     }
     FUZZ_CHECK(s == Status::ok, "sensor encode");
     return f;

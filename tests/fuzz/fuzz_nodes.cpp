@@ -41,10 +41,11 @@ const char* name(ActuatorNodes::Outcome o) {
   return "?";
 }
 
-/// The quantised value of x as a sensor frame carries it (nearest LSB, saturated at +-32767 LSB).
-double quantised(double x, double lsb, bool& saturated) {
+/// The quantised value of x as a sensor field of `width` bits carries it (nearest LSB, saturated at
+/// +-(2^(width-1) - 1) LSB).
+double quantised(double x, double lsb, unsigned width, bool& saturated) {
   const double r = std::nearbyint(x / lsb);
-  const double max = can::kRawMax;
+  const double max = static_cast<double>((1L << (width - 1U)) - 1L);
   if (r > max || r < -max) {
     saturated = true;
     return (r > 0 ? max : -max) * lsb;
@@ -89,7 +90,7 @@ class Run {
   CanFrame command(Input& in) {
     const std::uint8_t sel = in.u8();
     const unsigned index = (sel & 0x80U) != 0 ? sel % 8U : sel % 5U;  // 5-7: IDs past the actuators
-    // Any value the frame carries (raw -32768 is "not available": the codec refuses to encode it).
+    // Values of up to 16 of the frame's 24 bits (the codec refuses "not available" itself).
     const std::int16_t raw = in.i16();
     const double v = (sel & 0x40U) != 0
                          ? static_cast<double>(raw == can::kRawNotAvailable ? 0 : raw) * can::kDeflectionLsbRad
@@ -202,26 +203,27 @@ class Run {
     FUZZ_CHECK(sensor_.seq() == static_cast<std::uint16_t>(seq + 1U), "sample sequence number not +1");
     can::SensorAttitude a;
     can::SensorRates r;
-    can::SensorVelocity v;
+    can::SensorPsiVelocity v;
     std::uint8_t c[3] = {0, 0, 0};
     FUZZ_CHECK(f[0].id == can::kSensorAttitudeId && can::decode(f[0], a, c[0]) == Status::ok, "attitude frame");
     FUZZ_CHECK(f[1].id == can::kSensorRatesId && can::decode(f[1], r, c[1]) == Status::ok, "rates frame");
-    FUZZ_CHECK(f[2].id == can::kSensorVelocityId && can::decode(f[2], v, c[2]) == Status::ok, "velocity frame");
+    FUZZ_CHECK(f[2].id == can::kSensorPsiVelocityId && can::decode(f[2], v, c[2]) == Status::ok, "psi/velocity");
     FUZZ_CHECK(c[0] == c[1] && c[1] == c[2], "the sample's frames carry different alive counters");
     FUZZ_CHECK(!sampled_ || c[0] == ((sensor_ctr_ + 1U) & 0x0FU), "sensor alive counter not +1");
     sampled_ = true;
     sensor_ctr_ = c[0];
-    FUZZ_CHECK(v.sample_seq == seq, "sample_seq");
+    FUZZ_CHECK(a.sample_seq == (seq & 0xFFU), "sample_seq (mod 256)");
     bool sat[3] = {false, false, false};
-    const double want[8] = {quantised(std::remainder(x(svsim::kPhi), 2 * M_PI), can::kAttitudeLsbRad, sat[0]),
-                            quantised(std::remainder(x(svsim::kTheta), 2 * M_PI), can::kAttitudeLsbRad, sat[0]),
-                            quantised(std::remainder(x(svsim::kPsi), 2 * M_PI), can::kAttitudeLsbRad, sat[0]),
-                            quantised(x(svsim::kP), can::kRateLsbRadS, sat[1]),
-                            quantised(x(svsim::kQ), can::kRateLsbRadS, sat[1]),
-                            quantised(x(svsim::kR), can::kRateLsbRadS, sat[1]),
-                            quantised(x(svsim::kV), can::kVelocityLsbMS, sat[2]),
-                            quantised(x(svsim::kW), can::kVelocityLsbMS, sat[2])};
-    const double have[8] = {a.phi_rad, a.theta_rad, a.psi_rad, r.p_rad_s, r.q_rad_s, r.r_rad_s, v.v_m_s, v.w_m_s};
+    // Widths of protocol.hpp's table: angles 20 bits, rates 16, v and w 14; psi is in the third frame.
+    const double want[8] = {quantised(std::remainder(x(svsim::kPhi), 2 * M_PI), can::kAttitudeLsbRad, 20, sat[0]),
+                            quantised(std::remainder(x(svsim::kTheta), 2 * M_PI), can::kAttitudeLsbRad, 20, sat[0]),
+                            quantised(std::remainder(x(svsim::kPsi), 2 * M_PI), can::kAttitudeLsbRad, 20, sat[2]),
+                            quantised(x(svsim::kP), can::kRateLsbRadS, 16, sat[1]),
+                            quantised(x(svsim::kQ), can::kRateLsbRadS, 16, sat[1]),
+                            quantised(x(svsim::kR), can::kRateLsbRadS, 16, sat[1]),
+                            quantised(x(svsim::kV), can::kVelocityLsbMS, 14, sat[2]),
+                            quantised(x(svsim::kW), can::kVelocityLsbMS, 14, sat[2])};
+    const double have[8] = {a.phi_rad, a.theta_rad, v.psi_rad, r.p_rad_s, r.q_rad_s, r.r_rad_s, v.v_m_s, v.w_m_s};
     for (std::size_t i = 0; i < 8; ++i) {
       FUZZ_CHECK(have[i] == want[i], "sensor value " + std::to_string(i) + ": " + std::to_string(have[i]) +
                                          ", the quantised state is " + std::to_string(want[i]));
@@ -229,10 +231,10 @@ class Run {
     FUZZ_CHECK(a.saturated == sat[0] && r.saturated == sat[1] && v.saturated == sat[2], "saturated flags");
     const svsim::SensorSample& d = sensor_.last_decoded();
     FUZZ_CHECK(d.attitude.phi_rad == a.phi_rad && d.attitude.theta_rad == a.theta_rad &&
-                   d.attitude.psi_rad == a.psi_rad && d.attitude.saturated == a.saturated &&
+                   d.velocity.psi_rad == v.psi_rad && d.attitude.saturated == a.saturated &&
                    d.rates.p_rad_s == r.p_rad_s && d.rates.q_rad_s == r.q_rad_s && d.rates.r_rad_s == r.r_rad_s &&
                    d.rates.saturated == r.saturated && d.velocity.v_m_s == v.v_m_s && d.velocity.w_m_s == v.w_m_s &&
-                   d.velocity.sample_seq == v.sample_seq && d.velocity.saturated == v.saturated,
+                   d.attitude.sample_seq == a.sample_seq && d.velocity.saturated == v.saturated,
                "last_decoded() is not what the frames decode to");
   }
 

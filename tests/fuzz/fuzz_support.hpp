@@ -119,9 +119,9 @@ class Input {
 
 /// Every ID this protocol defines.
 inline constexpr std::array<std::uint32_t, 9> kProtocolIds{
-    hal::can::kActuatorBaseId,     hal::can::kActuatorBaseId + 1, hal::can::kActuatorBaseId + 2,
-    hal::can::kActuatorBaseId + 3, hal::can::kActuatorBaseId + 4, hal::can::kSensorAttitudeId,
-    hal::can::kSensorRatesId,      hal::can::kSensorVelocityId,   hal::can::kFirmwareStatusId};
+    hal::can::kActuatorBaseId,     hal::can::kActuatorBaseId + 1,  hal::can::kActuatorBaseId + 2,
+    hal::can::kActuatorBaseId + 3, hal::can::kActuatorBaseId + 4,  hal::can::kSensorAttitudeId,
+    hal::can::kSensorRatesId,      hal::can::kSensorPsiVelocityId, hal::can::kFirmwareStatusId};
 
 /// A frame from the input: an ID (a protocol ID, a neighbour of one, or any 11/29-bit value), flags (mostly a
 /// classic base data frame), a length (mostly a protocol or classic length, sometimes any byte, CAN FD or not,

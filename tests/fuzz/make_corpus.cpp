@@ -47,8 +47,12 @@ void write(const std::string& target, const std::string& name, const std::string
 }
 
 std::string read(const fs::path& p) {
+  // Through a stringstream, not istreambuf_iterators: inlined at -O3, GCC 12 reports false null dereferences
+  // in <streambuf> for the iterator form.
   std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 void u8(Bytes& b, unsigned v) { b.push_back(static_cast<std::uint8_t>(v)); }
@@ -96,9 +100,9 @@ CanFrame actuator(std::uint8_t i, double v, std::uint8_t ctr, bool keepalive = f
   (void)can::encode(can::ActuatorCommand{i, v, keepalive}, ctr, f);
   return f;
 }
-CanFrame attitude(double a, double b, double c, std::uint8_t ctr) {
+CanFrame attitude(double phi, double theta, std::uint8_t seq, std::uint8_t ctr) {
   CanFrame f;
-  (void)can::encode(can::SensorAttitude{a, b, c, false}, ctr, f);
+  (void)can::encode(can::SensorAttitude{phi, theta, seq, false}, ctr, f);
   return f;
 }
 CanFrame rates(double a, double b, double c, std::uint8_t ctr) {
@@ -106,9 +110,9 @@ CanFrame rates(double a, double b, double c, std::uint8_t ctr) {
   (void)can::encode(can::SensorRates{a, b, c, false}, ctr, f);
   return f;
 }
-CanFrame velocity(double v, double w, std::uint16_t seq, std::uint8_t ctr) {
+CanFrame psi_velocity(double psi, double v, double w, std::uint8_t ctr) {
   CanFrame f;
-  (void)can::encode(can::SensorVelocity{v, w, seq, false}, ctr, f);
+  (void)can::encode(can::SensorPsiVelocity{psi, v, w, false}, ctr, f);
   return f;
 }
 CanFrame status(Status s, std::uint8_t mode, std::uint16_t events, std::uint16_t rejected, std::uint8_t ctr) {
@@ -133,10 +137,10 @@ void codec() {
       {"fin1-negative", actuator(1, -0.436, 5)},
       {"fin4-keepalive", actuator(4, 0.002, 15, true)},
       {"fin2-max", actuator(2, 32.767, 7)},
-      {"attitude", attitude(0.1, -0.05, 3.1415, 3)},
-      {"attitude-saturated", attitude(4.0, 0.0, -4.0, 9)},
+      {"attitude", attitude(0.1, -0.05, 42, 3)},
+      {"attitude-saturated", attitude(6.0, -6.0, 9, 9)},
       {"rates", rates(0.5, -1.25, 10.0, 1)},
-      {"velocity", velocity(1.5, -0.25, 4242, 12)},
+      {"velocity", psi_velocity(3.1415, 1.5, -0.25, 12)},
       {"status-ok", status(Status::ok, 0x01, 17, 0, 2)},
       {"status-failsafe", status(Status::failsafe, 0x17, 65535, 1000, 14)},
   };
@@ -154,7 +158,7 @@ void codec() {
     }
   }
   {  // Near-valid: extended, remote, FD, BRS, ESI and error-frame variants; wrong lengths; not available.
-    const CanFrame a = attitude(0.1, 0.2, 0.3, 4);
+    const CanFrame a = attitude(0.1, 0.2, 7, 4);
     Bytes payload(a.data.begin(), a.data.begin() + 8);
     const unsigned flags[] = {0x01, 0x02, 0x04, 0x08, 0x10, 0x20};
     const char* names[] = {"extended", "rtr", "fd", "brs", "esi", "error"};
@@ -171,8 +175,9 @@ void codec() {
       write("codec", "decode-attitude-len" + std::to_string(len), b);
     }
     CanFrame na = actuator(3, 0.0, 1);
-    na.data[2] = 0x00;
-    na.data[3] = 0x80;
+    na.data[2] = 0x00;  // -2^23 in the 24-bit deflection field
+    na.data[3] = 0x00;
+    na.data[4] = 0x80;
     na.data[0] = can::frame_crc(na);
     Bytes b;
     decode_op(b, na);
@@ -674,7 +679,10 @@ void dictionaries() {
     toml.insert(k);
     const auto dot = k.rfind('.');
     if (dot != std::string::npos) {
-      toml.insert("[" + k.substr(0, dot) + "]");
+      std::string table = "[";  // appended, not "[" + ...: GCC 12 -O3 reports a false -Wrestrict on that
+      table.append(k, 0, dot);
+      table += ']';
+      toml.insert(table);
       toml.insert(k.substr(dot + 1) + " = ");
     }
   }
