@@ -47,12 +47,10 @@ void write(const std::string& target, const std::string& name, const std::string
 }
 
 std::string read(const fs::path& p) {
-  // Through a stringstream, not istreambuf_iterators: inlined at -O3, GCC 12 reports false null dereferences
-  // in <streambuf> for the iterator form.
   std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::ostringstream os;  // (not istreambuf_iterator: GCC 12 -O3 warns falsely of a null dereference there)
+  os << in.rdbuf();
+  return os.str();
 }
 
 void u8(Bytes& b, unsigned v) { b.push_back(static_cast<std::uint8_t>(v)); }
