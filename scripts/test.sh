@@ -5,7 +5,8 @@
 #   host-debug              unit tests (-O0)
 #   host-asan               unit and closed-loop tests under AddressSanitizer + UBSan (-O2)
 #   fuzz                    the libFuzzer targets (clang), each 10 s from its seed corpus
-#   host-release            builds the benchmarks, svsim and svfc; then the test preset hil runs the
+#   host-release            builds the benchmarks, svsim and svfc; clang-tidy on firmware/, hal/ and
+#                           common/ with its compile commands (scripts/clang-tidy.sh); then the test preset hil runs the
 #                           host-in-the-loop tests over real SocketCAN vcan (inside the qemu VM of
 #                           scripts/vcan-vm.sh when this kernel has no CAN); with its svsim,
 #                           tests/scripts/slurm_test.sh runs a campaign on a one-node Slurm cluster it
@@ -28,6 +29,8 @@ echo "=== preset fuzz: libFuzzer targets (clang-14, ASan + UBSan), 10 s each fro
 cmake --workflow --preset fuzz
 echo "=== preset host-release: build (benchmarks, svsim, svfc), host-in-the-loop tests over vcan"
 cmake --workflow --preset host-release
+echo "=== clang-tidy on firmware/, hal/, common/ (zero findings)"
+bash scripts/clang-tidy.sh build/host-release
 echo "=== Slurm: one-node cluster (munged, slurmctld, slurmd), a campaign as a job array, merged = local run"
 bash tests/scripts/slurm_test.sh build/host-release/sim_host/svsim
 bash scripts/vcan-vm.sh -- ctest --preset hil

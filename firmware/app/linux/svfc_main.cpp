@@ -97,7 +97,6 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, 
   svfc::app::LockstepAck ready;
   ready.step = svfc::app::kLockstepReady;
   if (::send(o.sync_fd, &ready, sizeof ready, MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof ready)) return kExitDeadPeer;
-  std::uint64_t missing_total = 0;
   // Each message: a tick (largest), an end, or nothing within the peer timeout.
   svfc::app::LockstepTick tick;
   for (std::uint64_t k = 0;; ++k) {
@@ -147,7 +146,6 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, 
       if (pending == 0 || now_ns() > give_up) break;
       (void)bus.wait_readable(20000);
     }
-    missing_total += pending;
     const svfc::app::StepOutcome out = node.step(k);
     const svfc::core::StepResult<T>& r = node.last_result();
     svfc::app::LockstepAck ack;
@@ -309,7 +307,7 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int svfc_main(int argc, char** argv) {
   CLI::App app{"svfc: event-triggered sliding-mode attitude controller (firmware application for Linux)"};
   Options o;
   bool list_keys = false;
@@ -383,4 +381,17 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   return o.scalar == "float" ? run<float>(o, cfg) : run<double>(o, cfg);
+}
+
+int main(int argc, char** argv) {
+  // Nothing the process does after start-up throws; what may (CLI11, iostreams, std::bad_alloc while the
+  // configuration is read) ends here with a message and exit 1 instead of std::terminate.
+  try {
+    return svfc_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "svfc: error: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "svfc: error: unknown exception\n";
+  }
+  return 1;
 }

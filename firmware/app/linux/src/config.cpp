@@ -225,8 +225,11 @@ double& field_of(model::VehicleParams& p, const VehicleField& f) {
 namespace {
 
 using C = FirmwareConfig;
+// A member path cannot be parenthesised (c.(a.b) is not C++), so the macro's argument stays bare.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define SVFC_REF(expr) \
   [](C & c) -> auto& { return c.expr; }
+// NOLINTEND(bugprone-macro-parentheses)
 
 Registry<C> build_firmware_registry() {
   using namespace svfc::core;

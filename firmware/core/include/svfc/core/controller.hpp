@@ -246,7 +246,7 @@ template <typename T> class Controller {
 
   /// The paper's u = B^+ H^-1 eta, within the limits.
   Vec5<T> exact_command(const Vec3<T>& eta, const model::EulerTrig<T>& trig, StepResult<T>& out) const noexcept {
-    const Vec5<T> u = limited(allocator_.allocate(eta, trig), false);
+    Vec5<T> u = limited(allocator_.allocate(eta, trig), false);
     out.u_demand_rad = u;
     return u;
   }
