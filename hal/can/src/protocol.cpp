@@ -59,7 +59,8 @@ std::uint32_t get_field(const CanFrame& f, unsigned start, unsigned width) noexc
   std::uint32_t raw = 0;
   for (unsigned b = 0; b < width; ++b) {
     const unsigned bit = start + b;
-    raw |= static_cast<std::uint32_t>((f.data[bit / 8U] >> (bit % 8U)) & 1U) << b;
+    const unsigned byte = f.data[bit / 8U];
+    raw |= ((byte >> (bit % 8U)) & 1U) << b;
   }
   return raw;
 }
