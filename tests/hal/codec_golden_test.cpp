@@ -17,8 +17,8 @@ namespace {
 std::uint8_t crc8_bitwise(const std::vector<std::uint8_t>& bytes) {
   unsigned reg = 0xFF;
   for (std::uint8_t byte : bytes) {
-    for (int bit = 7; bit >= 0; --bit) {
-      const unsigned feedback = ((reg >> 7) & 1U) ^ ((byte >> bit) & 1U);
+    for (unsigned bit = 8; bit-- > 0;) {
+      const unsigned feedback = ((reg >> 7) & 1U) ^ ((static_cast<unsigned>(byte) >> bit) & 1U);
       reg = (reg << 1) & 0xFFU;
       if (feedback != 0) reg ^= 0x1DU;
     }
