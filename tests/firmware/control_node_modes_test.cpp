@@ -23,7 +23,7 @@ std::uint8_t crc8_bitwise(const std::vector<std::uint8_t>& bytes) {
   unsigned reg = 0xFF;
   for (std::uint8_t byte : bytes) {
     for (int bit = 7; bit >= 0; --bit) {
-      const unsigned in = (byte >> bit) & 1U;
+      const unsigned in = (static_cast<unsigned>(byte) >> bit) & 1U;
       const unsigned feedback = ((reg >> 7) & 1U) ^ in;
       reg = (reg << 1) & 0xFFU;
       if (feedback != 0) reg ^= 0x1DU;

@@ -90,7 +90,7 @@ std::int64_t field_at(const CanFrame& f, const RefField& d) {
   std::int64_t raw = 0;
   for (unsigned b = 0; b < d.width; ++b) {
     const unsigned bit = d.start + b;
-    raw |= static_cast<std::int64_t>((f.data[bit / 8U] >> (bit % 8U)) & 1U) << b;
+    raw |= static_cast<std::int64_t>((static_cast<unsigned>(f.data[bit / 8U]) >> (bit % 8U)) & 1U) << b;
   }
   if ((raw >> (d.width - 1U)) != 0) raw -= std::int64_t{1} << d.width;
   return raw;
@@ -102,7 +102,7 @@ std::uint16_t u16_at(const CanFrame& f, std::size_t at) {
 std::int64_t not_available(const RefField& d) { return -(std::int64_t{1} << (d.width - 1U)); }
 double raw_limit(const RefField& d) { return static_cast<double>((std::int64_t{1} << (d.width - 1U)) - 1); }
 std::uint8_t counter_of(const CanFrame& f) { return static_cast<std::uint8_t>(f.data[1] & 0x0FU); }
-bool flag_of(const CanFrame& f) { return ((f.data[1] >> 4U) & 0x1U) != 0; }
+bool flag_of(const CanFrame& f) { return ((static_cast<unsigned>(f.data[1]) >> 4U) & 0x1U) != 0; }
 
 bool known_status(std::uint8_t raw) {
   for (Status s : svfc::kAllStatuses) {
@@ -254,7 +254,8 @@ void check_encoded(const CanFrame& f, std::uint32_t id, std::uint8_t len, std::u
   FUZZ_CHECK(svfc::hal::is_well_formed(f) && !f.extended && !f.rtr && !f.fd && !f.brs && !f.esi && !f.error, what);
   FUZZ_CHECK(f.id == id && f.len == len, what);
   FUZZ_CHECK(f.data[0] == reference_crc(f), "encoded CRC: " + what);
-  FUZZ_CHECK(counter_of(f) == (counter & 0x0FU) && flag_of(f) == flag && (f.data[1] >> 5U) == 0U, what);
+  FUZZ_CHECK(counter_of(f) == (counter & 0x0FU) && flag_of(f) == flag && (static_cast<unsigned>(f.data[1]) >> 5U) == 0U,
+             what);
 }
 
 CanFrame poisoned() {

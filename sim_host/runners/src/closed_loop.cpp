@@ -124,7 +124,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
     const svfc::app::StepOutcome out = node.step(static_cast<std::uint64_t>(k));
     for (svfc::hal::CanFrame f; sim_bus->receive(f) == svfc::Status::ok;) {
       const bool keep = svfc::hal::can::is_actuator_id(f.id) && f.len > 1 &&
-                        ((f.data[1] >> 4U) & svfc::hal::can::kFlagKeepalive) != 0;
+                        ((static_cast<unsigned>(f.data[1]) >> 4U) & svfc::hal::can::kFlagKeepalive) != 0;
       meter.record(f, f.id == svfc::hal::can::kFirmwareStatusId ? FrameKind::status
                       : keep                                    ? FrameKind::keepalive
                                                                 : FrameKind::actuator);

@@ -282,7 +282,8 @@ class HilSession {
   }
   static FrameKind kind_of(const CanFrame& f) {
     if (f.id == can::kFirmwareStatusId) return FrameKind::status;
-    return (f.len > 1 && (f.data[1] >> 4U) & can::kFlagKeepalive) != 0 ? FrameKind::keepalive : FrameKind::actuator;
+    return (f.len > 1 && (static_cast<unsigned>(f.data[1]) >> 4U) & can::kFlagKeepalive) != 0 ? FrameKind::keepalive
+                                                                                              : FrameKind::actuator;
   }
 
   void note_status(const CanFrame& f) {
