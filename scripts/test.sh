@@ -4,7 +4,7 @@
 # configure, build with warnings as errors, test with the preset's label filter):
 #   host-debug              unit tests (-O0)
 #   host-asan               unit and closed-loop tests under AddressSanitizer + UBSan (-O2)
-#   fuzz                    the libFuzzer targets (clang), each 10 s from its seed corpus
+#   fuzz                    the libFuzzer targets (clang), each 5 s from its seed corpus
 #   host-release            builds the benchmarks, svsim and svfc; clang-tidy on firmware/, hal/ and
 #                           common/ with its compile commands (scripts/clang-tidy.sh); then the test preset hil runs the
 #                           host-in-the-loop tests over real SocketCAN vcan (inside the qemu VM of
@@ -25,7 +25,7 @@ echo "=== preset host-debug: configure, build, unit tests"
 cmake --workflow --preset host-debug
 echo "=== preset host-asan: configure, build, unit and closed-loop tests under ASan + UBSan"
 cmake --workflow --preset host-asan
-echo "=== preset fuzz: libFuzzer targets (clang-14, ASan + UBSan), 10 s each from the seed corpora"
+echo "=== preset fuzz: libFuzzer targets (clang-14, ASan + UBSan), 5 s each from the seed corpora"
 cmake --workflow --preset fuzz
 echo "=== preset host-release: build (benchmarks, svsim, svfc), host-in-the-loop tests over vcan"
 cmake --workflow --preset host-release
