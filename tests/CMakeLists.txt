@@ -53,10 +53,14 @@ svfc_test(flight_tests LABEL closed_loop
 svfc_test(campaign_tests LABEL closed_loop
   SOURCES sim_host/campaign_test.cpp
   LIBS svsim_campaign)
-add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_cli_test.sh $<TARGET_FILE:svsim>)
-set_tests_properties(sweep_cli PROPERTIES LABELS closed_loop)
-add_test(NAME campaign_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/campaign_report_test.sh $<TARGET_FILE:svsim>)
-set_tests_properties(campaign_report PROPERTIES LABELS closed_loop)
+# The command-line campaign tests start svsim from bash: host builds only (a cross-built svsim needs the
+# emulator, which these scripts do not put in front of it; the campaign engine itself runs in campaign_tests).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_cli_test.sh $<TARGET_FILE:svsim>)
+  set_tests_properties(sweep_cli PROPERTIES LABELS closed_loop)
+  add_test(NAME campaign_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/campaign_report_test.sh $<TARGET_FILE:svsim>)
+  set_tests_properties(campaign_report PROPERTIES LABELS closed_loop)
+endif()
 
 svfc_test(hal_tests LABEL unit
   SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp hal/dbc_values_test.cpp
