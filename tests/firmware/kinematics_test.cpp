@@ -81,10 +81,11 @@ TEST(Kinematics, EulerRateMatrixDerivativeMatchesCentralDifferenceAlongTrajector
               << "entry (" << i << "," << j << ") at phi=" << tr.phi(t) << " theta=" << tr.theta(t);
         }
       }
-      // The EulerTrig overload is the same function.
-      EXPECT_EQ(
-          euler_rate_matrix_derivative(EulerTrig<double>::of(tr.phi(t), tr.theta(t)), tr.phi_dot(t), tr.theta_dot(t)),
-          hd);
+      // The EulerTrig overload is the same function (to rounding: aarch64 contracts products into FMAs
+      // differently in the two inlined contexts, measured 4e-18 apart).
+      const Eigen::Matrix3d via_trig =
+          euler_rate_matrix_derivative(EulerTrig<double>::of(tr.phi(t), tr.theta(t)), tr.phi_dot(t), tr.theta_dot(t));
+      EXPECT_LE((via_trig - hd).cwiseAbs().maxCoeff(), 1e-15 * (1.0 + hd.cwiseAbs().maxCoeff()));
     }
   }
 }
