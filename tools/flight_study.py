@@ -76,6 +76,19 @@ class Study:
     def key(self, name):
         return float(self.keys[name].split(",")[0])
 
+    @staticmethod
+    def profile_key(profile, name):
+        """A key's value in profiles/PROFILE.toml (section.key), as svsim's TOML reader reads it."""
+        import tomllib
+        path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "profiles", profile + ".toml")
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+        section, key = name.split(".", 1)
+        v = data.get(section, {}).get(key)
+        if v is None:
+            raise SystemExit("%s does not set %s" % (path, name))
+        return ",".join("%g" % x for x in v) if isinstance(v, list) else str(v)
+
     def run(self, name, scenario, profile, actuator="servo", sets=(), flags=(), duration=None):
         """One svsim run. Returns a dict: cmd (as shown), status ok|diverged|failed, t_div, summary, trace."""
         d = os.path.join(self.out, "runs", name)
@@ -621,28 +634,39 @@ class Study:
                     "max |roll| (deg)", "pitch RMS (deg)", "command"], rows)
         self.yaw_plot(runs)
         rows = []
+        bound = float(self.profile_key("flyable", "reference.step_accel_rad_s2").split(",")[2])
         for a in (0.005, 0.01, 0.02, 0.05, 0.1, 0.2):
             cells = []
-            for rate in (0.2, 1.0):
-                r = self.run("yaw_amp_%g_rate_%g" % (a, rate), "roll-step", "flyable",
-                             sets=["reference.step_rad=0,0,%g" % a, "reference.step_rate_rad_s=1,1,%g" % rate])
-                acc = (a / 2) * (math.pi / (math.pi * a / (2 * rate))) ** 2
+            for rate, acc_bound in ((0.2, None), (1.0, 0.0), (1.0, None)):
+                sets = ["reference.step_rad=0,0,%g" % a, "reference.step_rate_rad_s=1,1,%g" % rate]
+                if acc_bound is not None:
+                    sets.append("reference.step_accel_rad_s2=0,0,%g" % acc_bound)
+                name = "yaw_amp_%g_rate_%g%s" % (a, rate, "" if acc_bound is None else "_acc_%g" % acc_bound)
+                r = self.run(name, "roll-step", "flyable", sets=sets)
+                acc = 2 * rate ** 2 / a  # the rate-limited cosine ramp's peak acceleration
+                if acc_bound is None and bound > 0:
+                    acc = min(acc, bound)
                 if r["status"] == "ok":
                     tr = load_trace(r["trace"])
                     e = wrap(tr["psi"] - tr["psi_d"]) * DEG
                     last = tr["t"] >= tr["t"][-1] - 10.0
-                    cells.append("flies, yaw error last 10 s %.3f deg (ramp accel. %.0f rad/s^2)"
+                    cells.append("flies, yaw error last 10 s %.3f deg (ramp accel. %.1f rad/s^2)"
                                  % (np.mean(np.abs(e[last])), acc))
                 else:
-                    cells.append("**diverged at %.2f s** (ramp accel. %.0f rad/s^2)"
+                    cells.append("**diverged at %.2f s** (ramp accel. %.1f rad/s^2)"
                                  % (r["t_div"] if r["t_div"] else float("nan"), acc))
             rows.append(["%g rad (%.2f deg)" % (a, a * DEG)] + cells)
-        self.table("Table D3: yaw steps against the step's rate limit (roll-step scenario, step on yaw, flyable, "
-                   "servo)", ["yaw step", "reference.step_rate_rad_s = 0.2 (yaw)", "= 1 rad/s (the scenarios' rate)"],
+        self.table("Table D3: yaw steps against the step's rate and acceleration limits (roll-step scenario, step "
+                   "on yaw, flyable, servo)",
+                   ["yaw step", "reference.step_rate_rad_s = 0.2 (yaw)",
+                    "= 1 rad/s (the scenarios' rate), no acceleration bound (reference.step_accel_rad_s2=0,0,0)",
+                    "= 1 rad/s with the profile's bound (%g rad/s^2 on yaw)" % bound],
                    rows, "Command: `svsim run --scenario roll-step --profile flyable --actuator servo --duration %g "
-                   "--set reference.step_rad=0,0,A --set reference.step_rate_rad_s=1,1,RATE --out-dir D`. The ramp's "
-                   "acceleration at its ends is (A/2)(pi/T)^2 = 2 RATE^2 / A (T = pi A / (2 RATE)); the yaw authority at "
-                   "full fin travel is about 103 rad/s^2." % self.duration)
+                   "--set reference.step_rad=0,0,A --set reference.step_rate_rad_s=1,1,RATE "
+                   "[--set reference.step_accel_rad_s2=0,0,0] --out-dir D`. The rate-limited ramp's acceleration at "
+                   "its ends is (A/2)(pi/T)^2 = 2 RATE^2 / A (T = pi A / (2 RATE)); with the bound the ramp is "
+                   "stretched to T >= pi sqrt(A / (2 bound)). The yaw authority at full fin travel is about "
+                   "103 rad/s^2." % self.duration)
         return runs
 
     def turn_table(self):
@@ -830,6 +854,49 @@ class Study:
         self.save(fig, "flight_windup.png")
 
     # ------------------------------------------------------------- driver
+    # ---------------------------------------------------------- (f) actuator feedback
+    def feedback(self):
+        """Table F: the actuators' position reports (ACT_FB over the in-process bus, --codec) against the
+        firmware's open-loop servo model, as the plant's servo lag moves away from the 20 ms the model assumes."""
+        lags = (0.02, 0.04, 0.06, 0.08, 0.1, 0.12)
+        rates = (None, 20, 5, 1)
+        conds = [("from X1(0)", ()), ("from X1(0) + (0.3, 0.4, 0.3)", ("--initial-attitude", "0.4,0.4,0.3"))]
+        rows, loads = [], {}
+        for lag in lags:
+            for ci, (cond, flags) in enumerate(conds):
+                cells, cmd = [], ""
+                for ms in rates:
+                    sets = ["actuator.cavitator.lag_s=%g" % lag, "actuator.fin.lag_s=%g" % lag]
+                    if ms is not None:
+                        sets += ["actuator.feedback_ms=%g" % ms, "node.actuator_feedback=on"]
+                    name = "fb_%g_%d_%s" % (lag, ci, "none" if ms is None else "%gms" % ms)
+                    r = self.run(name, "pitch-sine-dist", "flyable", sets=sets, flags=("--codec",) + tuple(flags))
+                    if r["status"] == "ok":
+                        sm = r["summary"]
+                        rr = sm["rms_error_after_1s"]
+                        can = sm.get("can", {})
+                        if ms is not None:
+                            loads[ms] = can.get("feedback_bus_load_percent", float("nan"))
+                        cells.append("%.4f / %.4f (%.1f %%, %.1f %%)" % (
+                            rr[0] * DEG, rr[1] * DEG, 100 * sm["trigger_ratio"],
+                            can.get("actuator_frames_percent_of_periodic", float("nan"))))
+                    elif r["status"] == "diverged":
+                        cells.append("**diverges at %.2f s**" % r["t_div"])
+                    else:
+                        cells.append("invalid: " + r["message"][:80])
+                    cmd = r["cmd"]
+                rows.append(["%g ms" % (lag * 1e3), cond] + cells + ["`%s`" % cmd])
+        head = ["plant servo lag", "start", "no reports (servo model open loop)"]
+        head += ["reports every %g ms (bus load %.1f %%)" % (ms, loads.get(ms, float("nan"))) for ms in rates[1:]]
+        head.append("command (last column)")
+        self.table(
+            "Table F: actuator feedback, pitch-sine-dist, flyable, servo, over the in-process bus (--codec), %g s"
+            % self.duration, head, rows,
+            "Cells: RMS error after 1 s, roll / pitch (deg) (trigger ratio, actuator frames in % of the periodic "
+            "baseline). The firmware's servo model assumes 20 ms throughout (`servo_model.lag_s`); the reports "
+            "(`actuator.feedback_ms`, used with `node.actuator_feedback=on`) replace its estimate when they arrive. "
+            "The bus load of the reports is the five ACT_FB frames at that period on 1 Mbit/s.")
+
     def write_tables(self):
         path = os.path.join(self.out, "flight_tables.md")
         with open(path, "w") as f:
@@ -939,8 +1006,8 @@ def main():
     ap.add_argument("--doa-lags", default="0.001,0.01,0.02,0.03,0.04,0.05,0.06,0.07,0.08",
                     help="plant servo lags of the lag map (s; the servo model needs > 0)")
     ap.add_argument("--doa-lag-n", type=int, default=9, help="pitch offsets of the lag map")
-    ap.add_argument("--only", default="a,b,c,d,e", help="parts to run (a table, b histories, c DOA, d yaw, e "
-                                                         "ablation)")
+    ap.add_argument("--only", default="a,b,c,d,e,f", help="parts to run (a table, b histories, c DOA, d yaw, e "
+                                                           "ablation, f actuator feedback)")
     ap.add_argument("--doc", default="docs/flight.md",
                     help="replace the tables between <!-- BEGIN table X --> and <!-- END table X --> here ('' : none)")
     ap.add_argument("--reuse", action="store_true", help="skip runs whose outputs exist with the same command")
@@ -959,6 +1026,8 @@ def main():
     if "e" in parts:
         st.ablation()
         st.windup()
+    if "f" in parts:
+        st.feedback()
     if "c" in parts:
         st.doa()
         st.offsets()

@@ -64,6 +64,15 @@ struct Rig {
     ASSERT_EQ(sim->send(f), Status::ok);
     ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
   }
+  std::uint8_t fb_ctr[5]{};
+  /// A position report of actuator i (its own alive counter, +1 per report unless `counter` is given).
+  void send_feedback(std::uint8_t i, double deflection_rad, bool timed_out = false, int counter = -1) {
+    hal::CanFrame f;
+    const std::uint8_t c = counter < 0 ? fb_ctr[i] : static_cast<std::uint8_t>(counter);
+    ASSERT_EQ(can::encode(can::ActuatorFeedback{i, deflection_rad, false, timed_out}, c, f), Status::ok);
+    ASSERT_EQ(sim->send(f), Status::ok);
+    if (counter < 0) fb_ctr[i] = static_cast<std::uint8_t>((fb_ctr[i] + 1) & 0x0F);
+  }
   std::vector<hal::CanFrame> drain() {
     std::vector<hal::CanFrame> out;
     for (hal::CanFrame f; sim->receive(f) == Status::ok;) out.push_back(f);
@@ -439,6 +448,117 @@ TEST(ControlNodeReference, FollowsAReferenceTable) {
     EXPECT_NEAR(r.e1_rad(0), -0.1 * t, 1e-15) << "e1 = X1 - X1r with phi = 0, k=" << k;
   }
 }
+
+namespace feedback {
+
+/// A controller that models its servos (20 ms lag: the estimate is not the command) within the flyable
+/// profile's travel, and whose trigger fires once (at k = 0).
+core::ControllerConfig modelled_servos() {
+  core::ControllerConfig cfg = quiet_trigger();
+  cfg.limits.travel_rad = {0.349, 0.436, 0.436, 0.436, 0.436};
+  cfg.limits.lag_s = {0.02, 0.02, 0.02, 0.02, 0.02};
+  return cfg;
+}
+
+// Every report is validated like a sensor frame: its own +1 alive counter per actuator, and a deflection beyond
+// 1.1 x travel is a broken position sensor (fin 1: 1.1 x 0.436 = 0.4796 rad). Accepted reports are counted per
+// actuator, whether or not the node uses them.
+TEST(ControlNodeFeedback, ReportsAreValidatedAndCounted) {
+  Rig rig;
+  NodeConfig nc;  // use_feedback off: validated and counted all the same
+  ControlNode<double> node(modelled_servos(), nc, *rig.fw);
+  rig.send_feedback(1, 0.47);            // counter 0: accepted (0.47 <= 0.4796)
+  rig.send_feedback(1, 0.10, false, 0);  // counter 0 again: a repeat
+  rig.send_feedback(1, 0.48);            // counter 1, but 0.48 > 0.4796
+  rig.send_feedback(2, -0.4796);         // fin 2's own counter 0, exactly at the limit
+  rig.send_feedback(0, 0.3838);          // cavitator, 1.1 x 0.349 = 0.3839: inside
+  EXPECT_FALSE(node.poll_bus()) << "a report completes no sample";
+  const NodeCounters& c = node.counters();
+  EXPECT_EQ(c.feedback_frames_by_actuator, (std::array<std::uint64_t, 5>{1, 1, 1, 0, 0}));
+  EXPECT_EQ(c.rejects.of(Status::bad_counter), 1u);
+  EXPECT_EQ(c.rejects.of(Status::out_of_range), 1u);
+  EXPECT_EQ(c.rejects.total(), 2u);
+  EXPECT_EQ(c.feedback_used, 0u);
+}
+
+// With use_feedback, a report that arrived since the last step is the deflection the controller sees at t_k
+// (u_applied replaces the servo model's estimate, which is 0 at start-up: no command yet); it is used once.
+// Without, the estimate stands.
+TEST(ControlNodeFeedback, AFreshReportIsTheAppliedDeflection) {
+  for (const bool use : {true, false}) {
+    Rig rig;
+    NodeConfig nc;
+    nc.use_feedback = use;
+    ControlNode<double> node(modelled_servos(), nc, *rig.fw);
+    rig.send_feedback(2, 0.123);  // 12300 LSB of 1e-5 rad
+    const StepOutcome out = step_with_sample(node, rig, 0);
+    ASSERT_EQ(out.status, Status::ok);
+    const core::Vec5<double>& applied = node.last_result().u_applied_rad;
+    EXPECT_EQ(applied(2), use ? 12300 * 1e-5 : 0.0) << "use_feedback " << use;
+    for (Eigen::Index i : {0, 1, 3, 4}) EXPECT_EQ(applied(i), 0.0) << i << ": no report, the estimate";
+    EXPECT_EQ(node.counters().feedback_used, use ? 1u : 0u);
+    (void)step_with_sample(node, rig, 1);  // no new report: not used again
+    EXPECT_EQ(node.counters().feedback_used, use ? 1u : 0u);
+    EXPECT_EQ(node.counters().feedback_frames_by_actuator[2], 1u);
+  }
+}
+
+// An actuator that reports it went to neutral on its own timeout while the node holds a command for it gets
+// that command again at once (a keepalive frame), unless a frame went to it in the last step (it may be in
+// flight): with the only event at k = 0 and keepalive_steps = 50, a TimedOut report of fin 3 before k = 5
+// gives a keepalive to 0x0A3 at k = 5, a second one before k = 6 gives none (last frame at 5), before k = 7
+// one again. In failsafe the node is silent on purpose: no resend.
+TEST(ControlNodeFeedback, ATimedOutReportRepeatsTheHeldCommand) {
+  Rig rig;
+  NodeConfig nc;
+  nc.failsafe_steps = 20;
+  ControlNode<double> node(modelled_servos(), nc, *rig.fw);
+  const StepOutcome first = step_with_sample(node, rig, 0);
+  ASSERT_EQ(first.actuator_frames, 5);
+  std::vector<hal::CanFrame> f0 = rig.drain();
+  can::ActuatorCommand held{};
+  for (const hal::CanFrame& f : f0) {
+    std::uint8_t c = 0;
+    if (f.id == can::kActuatorBaseId + 3) {
+      ASSERT_EQ(can::decode(f, held, c), Status::ok);
+    }
+  }
+  for (std::uint64_t k = 1; k < 5; ++k) {
+    EXPECT_EQ(step_with_sample(node, rig, k).actuator_frames, 0) << k;
+    (void)rig.drain();
+  }
+  std::vector<std::uint64_t> resent_at;
+  for (std::uint64_t k = 5; k < 8; ++k) {
+    rig.send_feedback(3, 0.0, true);
+    const StepOutcome out = step_with_sample(node, rig, k);
+    for (const hal::CanFrame& f : rig.drain()) {
+      if (!can::is_actuator_id(f.id)) continue;
+      can::ActuatorCommand cmd;
+      std::uint8_t c = 0;
+      ASSERT_EQ(can::decode(f, cmd, c), Status::ok);
+      EXPECT_EQ(cmd.index, 3);
+      EXPECT_TRUE(cmd.keepalive);
+      EXPECT_EQ(cmd.deflection_rad, held.deflection_rad);
+      resent_at.push_back(k);
+    }
+    EXPECT_EQ(out.keepalive, !resent_at.empty() && resent_at.back() == k);
+  }
+  EXPECT_EQ(resent_at, (std::vector<std::uint64_t>{5, 7}));
+  EXPECT_EQ(node.counters().feedback_resends, 2u);
+  // No samples: degraded from k = 8, failsafe at 8 + ... once 20 steps have passed since the last good one (7).
+  std::uint64_t k = 8;
+  for (; node.mode() != Mode::failsafe; ++k) (void)node.step(k);
+  (void)rig.drain();
+  for (std::uint64_t j = k; j < k + 5; ++j) {
+    rig.send_feedback(3, 0.0, true);
+    ASSERT_FALSE(node.poll_bus());
+    const StepOutcome out = node.step(j);
+    EXPECT_EQ(out.actuator_frames, 0) << j;
+  }
+  EXPECT_EQ(node.counters().feedback_resends, 2u);
+}
+
+}  // namespace feedback
 
 }  // namespace
 }  // namespace svfc::app

@@ -6,9 +6,11 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "svfc/core/controller.hpp"
+#include "svfc/core/reference_generator.hpp"
 
 namespace svfc::core {
 namespace {
@@ -239,6 +241,47 @@ TEST(Reference, PaperReferenceAndDerivatives) {
   EXPECT_EQ(x.x1d_rad(0), 0.0);
 }
 
+// A 0.05 rad yaw step at t = 1 s with the scenarios' rate limit of 1 rad/s is a cosine ramp of
+// T = pi A / (2 rate) = 0.0785 s whose acceleration at its start is (A/2)(pi/T)^2 = 2 rate^2 / A = 40 rad/s^2.
+// Bounded to 4 rad/s^2 the ramp is stretched to T = pi sqrt(A / (2 x 4)) = 0.2484 s: peak acceleration 4,
+// peak rate (A/2)(pi/T) = 0.3162 rad/s, the step reached at 1 + T and held.
+TEST(Reference, StepRampIsRateAndAccelerationLimited) {
+  ReferenceConfig c{};
+  c.sinusoid = {};
+  c.step_rad = {0.0, 0.0, 0.05};
+  c.step_time_s = {1.0, 1.0, 1.0};
+  c.step_rate_rad_s = {1.0, 1.0, 1.0};
+  const double pi = std::numbers::pi;
+  {
+    const ReferenceGenerator<double> g(c);
+    const double t_ramp = pi * 0.05 / 2.0;
+    EXPECT_NEAR(g.at(1.0 + 1e-9).x1d_ddot_rad_s2(2), 40.0, 1e-6);
+    EXPECT_NEAR(g.at(1.0 + t_ramp / 2).x1d_dot_rad_s(2), 1.0, 1e-12) << "peak rate mid-ramp";
+    EXPECT_EQ(g.at(1.0 + t_ramp + 1e-9).x1d_rad(2), 0.05);
+  }
+  c.step_accel_rad_s2 = {0.0, 0.0, 4.0};
+  const ReferenceGenerator<double> g(c);
+  const double t_ramp = pi * std::sqrt(0.05 / 8.0);
+  EXPECT_NEAR(t_ramp, 0.2484, 1e-4);
+  EXPECT_NEAR(g.at(1.0 + 1e-9).x1d_ddot_rad_s2(2), 4.0, 1e-6);
+  EXPECT_NEAR(g.at(1.0 + t_ramp / 2).x1d_dot_rad_s(2), 0.025 * pi / t_ramp, 1e-12);
+  EXPECT_NEAR(g.at(1.0 + t_ramp / 2).x1d_rad(2), 0.025, 1e-12);
+  EXPECT_NEAR(g.at(1.0 + t_ramp - 1e-6).x1d_rad(2), 0.05, 1e-9);
+  EXPECT_EQ(g.at(1.0 + t_ramp + 1e-9).x1d_rad(2), 0.05);
+  double worst_acc = 0.0;
+  for (int i = 0; i <= 1000; ++i)
+    worst_acc = std::max(worst_acc, std::abs(g.at(1.0 + 0.3 * i / 1000).x1d_ddot_rad_s2(2)));
+  EXPECT_LE(worst_acc, 4.0 + 1e-9);
+  // A step the rate limit already keeps gentle is not stretched: 0.2 rad at 1 rad/s peaks at 10 rad/s^2 > 4,
+  // stretched; 0.2 rad at 0.2 rad/s peaks at 0.4 rad/s^2, left alone (T = pi 0.2 / 0.4).
+  c.step_rad = {0.0, 0.0, 0.2};
+  c.step_rate_rad_s = {1.0, 1.0, 0.2};
+  const ReferenceGenerator<double> slow(c);
+  EXPECT_NEAR(slow.at(1.0 + pi * 0.2 / 0.4 / 2).x1d_dot_rad_s(2), 0.2, 1e-12);
+  // Roll and pitch carry no bound (0) and no step here: zero.
+  EXPECT_EQ(g.at(1.1).x1d_rad(0), 0.0);
+}
+
 // The float kernels of svfc/model/scalar_math.hpp (the board's libm replacement) against double libm, at
 // the error bounds the header states; in double the dispatchers are libm itself (the host's bits).
 namespace float_kernel_tests {
@@ -251,7 +294,8 @@ TEST(FloatKernels, SinCosWithinBound) {
   for (int i = -400000; i <= 400000; ++i) {
     const float x = static_cast<float>(i) * 0.025f;  // [-1e4, 1e4]
     const svfc::model::SinCos<float> sc = sin_cos(x);
-    worst = std::max({worst, std::abs(double(sc.sin) - std::sin(double(x))), std::abs(double(sc.cos) - std::cos(double(x)))});
+    worst = std::max(
+        {worst, std::abs(double(sc.sin) - std::sin(double(x))), std::abs(double(sc.cos) - std::cos(double(x)))});
   }
   EXPECT_LE(worst, 1.5e-7);
   EXPECT_TRUE(std::isnan(sin_cos(std::numeric_limits<float>::quiet_NaN()).sin));
@@ -285,7 +329,7 @@ TEST(FloatKernels, PowWithinBound) {
     }
   }
   EXPECT_LE(worst, 4e-7);
-  EXPECT_EQ(pow_pos(0.0f, 1.4f), 0.0f);                  // libm's pow(0, y)
+  EXPECT_EQ(pow_pos(0.0f, 1.4f), 0.0f);                      // libm's pow(0, y)
   EXPECT_EQ(pow_pos(1e-40f, 0.5f), std::pow(1e-40f, 0.5f));  // subnormal: libm
   EXPECT_TRUE(std::isnan(pow_pos(std::numeric_limits<float>::quiet_NaN(), 0.5f)));
 }

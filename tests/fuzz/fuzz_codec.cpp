@@ -153,6 +153,32 @@ void decode_all(const CanFrame& f) {
     }
   }
 
+  {  // Actuator feedback (position report): flags at travel (bit 4) and timed out (bit 5).
+    const can::ActuatorFeedback sentinel{7, 123.25, true, true};
+    can::ActuatorFeedback m = sentinel;
+    std::uint8_t ctr = kSentinelCounter;
+    const Status s = can::decode(f, m, ctr);
+    Status e = expected_header(f, f.id >= 0x0B0 && f.id <= 0x0B4, can::kActuatorLen, 0x3U);
+    if (e == Status::ok && field_at(f, kRefDeflection) == not_available(kRefDeflection))
+      e = Status::value_not_available;
+    FUZZ_CHECK(s == e, "feedback decode: " + got(s, e) + " for " + what);
+    if (s != Status::ok) {
+      FUZZ_CHECK(m.index == sentinel.index && m.deflection_rad == sentinel.deflection_rad &&
+                     m.at_travel == sentinel.at_travel && m.timed_out == sentinel.timed_out && ctr == kSentinelCounter,
+                 "a failed feedback decode wrote its output: " + what);
+    } else {
+      ++accepted;
+      FUZZ_CHECK(m.index == f.id - 0x0B0, what);
+      FUZZ_CHECK(m.deflection_rad == static_cast<double>(field_at(f, kRefDeflection)) * kRefDeflection.lsb, what);
+      FUZZ_CHECK(m.at_travel == flag_of(f) && m.timed_out == (((static_cast<unsigned>(f.data[1]) >> 5U) & 1U) != 0) &&
+                     ctr == counter_of(f),
+                 what);
+      CanFrame g;
+      FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "accepted feedback does not encode again: " + what);
+      FUZZ_CHECK(same_frame(f, g), "re-encoding accepted feedback changes it: " + what + " -> " + describe(g));
+    }
+  }
+
   const auto sensor = [&](std::uint32_t id, std::size_t n, const RefField* fields, auto decoded, const char* name) {
     std::uint8_t ctr = kSentinelCounter;
     double v[3] = {0, 0, 0};

@@ -3,14 +3,15 @@
 // scalar) and double. The input first picks a configuration through the firmware's own keys (the paper or
 // the flyable profile; actuator travel, slew, safe command, node timing, trigger, gains), which must pass
 // config::check() as svfc requires; then a sequence of operations: complete sensor samples with any values
-// (in any order, with losses and counter jumps), single sensor frames, arbitrary frames (any ID, flags,
-// length, payload, optionally a correct CRC), bit-flipped valid frames, frames handed to on_frame() directly
-// (malformed ones too), control steps at increasing step indices (with jumps), bus-off periods and transmit
-// deadlines that have passed. Invariants:
+// (in any order, with losses and counter jumps), single sensor frames, actuator position reports (any flags, counters
+// in and out of sequence, deflections beyond the travel), arbitrary frames (any ID, flags, length, payload, optionally
+// a correct CRC), bit-flipped valid frames, frames handed to on_frame() directly (malformed ones too), control steps at
+// increasing step indices (with jumps), bus-off periods and transmit deadlines that have passed. Invariants:
 //   - no sanitizer report, no crash, no assertion;
 //   - every received frame is accepted, ignored (error frames, the node's own and its peers' IDs) or
 //     counted under exactly one rejection reason: the node's RejectCounts equal, reason by reason, those of
-//     a model written from the protocol's rules (codec status, attitude beyond pi, alive counter per ID), so
+//     a model written from the protocol's rules (codec status, attitude beyond pi, a position report beyond
+//     1.1 x travel, alive counter per ID), so
 //     RejectCounts.total() is the number of frames rejected; completed samples agree with the model;
 //   - every frame the node sends decodes with the codec's own decoder (actuator commands and FC_STATUS
 //     only), with +1 alive counters per ID; every command is within the configured travel (half an LSB of
@@ -93,7 +94,10 @@ bool configure(Input& in, cfg::FirmwareConfig& fc) {
     sets.push_back("node.sensor_timeout_ms=" + std::to_string(timeout));
     sets.push_back("node.failsafe_ms=" + std::to_string(timeout + in.u8()));
   }
-  if ((sel & 0x20U) != 0) sets.push_back(std::string("trigger.enabled=") + (in.flag() ? "on" : "off"));
+  if ((sel & 0x20U) != 0) {
+    sets.push_back(std::string("trigger.enabled=") + (in.flag() ? "on" : "off"));
+    sets.push_back(std::string("node.actuator_feedback=") + (in.flag() ? "on" : "off"));
+  }
   if ((sel & 0x40U) != 0) sets.push_back("controller.chi2=" + cfg::format_number(std::pow(10.0, in.u8() % 7U)));
   for (const std::string& s : sets) {
     if (keys.apply_assignment(fc, s)) return false;
@@ -103,6 +107,8 @@ bool configure(Input& in, cfg::FirmwareConfig& fc) {
 
 /// The receive side as the protocol defines it, frame by frame (the oracle for the node's accounting).
 struct Model {
+  std::array<double, 5> travel_rad{};  ///< Position reports beyond 1.1 x travel are out_of_range.
+  can::SequenceCheck fb_seq[5]{};
   can::SequenceCheck seq[3]{};
   bool got[3]{};
   std::uint8_t ctr[3]{};
@@ -124,6 +130,19 @@ struct Model {
     if (!f.extended && f.id == can::kSensorAttitudeId) i = 0;
     if (!f.extended && f.id == can::kSensorRatesId) i = 1;
     if (!f.extended && f.id == can::kSensorPsiVelocityId) i = 2;
+    if (!f.extended && f.id >= 0x0B0 && f.id <= 0x0B4) {  // ACT_FB_CAV..FIN4: validated, never a sample
+      can::ActuatorFeedback fb;
+      std::uint8_t c = 0;
+      Status s = can::decode(f, fb, c);
+      if (s == Status::ok && !(std::abs(fb.deflection_rad) <= 1.1 * travel_rad[fb.index])) s = Status::out_of_range;
+      if (s == Status::ok) s = fb_seq[fb.index].check(c);
+      if (s != Status::ok) {
+        reject(s);
+        return false;
+      }
+      fb_seq[fb.index].commit(c);
+      return false;
+    }
     if (i < 0) {
       if (!f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId)) return false;
       reject(f.extended ? Status::bad_format : Status::unknown_id);
@@ -180,6 +199,7 @@ template <typename T> class Run {
         sim_(medium_.attach()),
         node_(fc.controller, nc_, *fw_, fc.reference) {
     medium_.set_time_us(now_us_);
+    model_.travel_rad = fc.controller.limits.travel_rad;
   }
 
   void run() {
@@ -209,6 +229,9 @@ template <typename T> class Run {
         case 6:
           bus_off_ = !bus_off_;
           fw_->set_bus_off(bus_off_);
+          break;
+        case 7:
+          send(feedback_frame());
           break;
         default:
           step();
@@ -244,6 +267,18 @@ template <typename T> class Run {
       s = can::encode(can::SensorPsiVelocity{psi, v[0], v[1], false}, counter, f);
     }
     FUZZ_CHECK(s == Status::ok, "sensor encode");
+    return f;
+  }
+
+  /// A position report: any actuator, a deflection within +-1.27 rad, any flags, its next counter or any.
+  CanFrame feedback_frame() {
+    const std::uint8_t sel = in_.u8();
+    const auto i = static_cast<std::uint8_t>(sel % 5U);
+    const double v = 0.01 * static_cast<std::int8_t>(in_.u8());
+    const std::uint8_t c = (sel & 0x80U) != 0 ? in_.u8() : fb_ctr_[i]++;
+    CanFrame f;
+    FUZZ_CHECK(can::encode(can::ActuatorFeedback{i, v, (sel & 0x20U) != 0, (sel & 0x40U) != 0}, c, f) == Status::ok,
+               "feedback encode");
     return f;
   }
 
@@ -434,6 +469,7 @@ template <typename T> class Run {
   std::uint64_t now_us_ = 1'000'000;
   bool bus_off_ = false;
   std::uint8_t counter_ = 0;
+  std::uint8_t fb_ctr_[can::kActuatorCount]{};
   std::uint16_t seq_ = 0;
   std::uint64_t k_ = 0;
   bool started_ = false;

@@ -98,6 +98,11 @@ CanFrame actuator(std::uint8_t i, double v, std::uint8_t ctr, bool keepalive = f
   (void)can::encode(can::ActuatorCommand{i, v, keepalive}, ctr, f);
   return f;
 }
+CanFrame feedback(std::uint8_t i, double v, std::uint8_t ctr, bool at_travel = false, bool timed_out = false) {
+  CanFrame f;
+  (void)can::encode(can::ActuatorFeedback{i, v, at_travel, timed_out}, ctr, f);
+  return f;
+}
 CanFrame attitude(double phi, double theta, std::uint8_t seq, std::uint8_t ctr) {
   CanFrame f;
   (void)can::encode(can::SensorAttitude{phi, theta, seq, false}, ctr, f);
@@ -135,6 +140,9 @@ void codec() {
       {"fin1-negative", actuator(1, -0.436, 5)},
       {"fin4-keepalive", actuator(4, 0.002, 15, true)},
       {"fin2-max", actuator(2, 32.767, 7)},
+      {"feedback-fin3", feedback(3, -0.2, 4)},
+      {"feedback-cav-timed-out", feedback(0, 0.0, 11, false, true)},
+      {"feedback-fin1-at-travel", feedback(1, 0.436, 0, true)},
       {"attitude", attitude(0.1, -0.05, 42, 3)},
       {"attitude-saturated", attitude(6.0, -6.0, 9, 9)},
       {"rates", rates(0.5, -1.25, 10.0, 1)},
@@ -264,7 +272,7 @@ void cn_sample(Bytes& b, int phi, int theta, int psi) {
   }
 }
 void cn_step(Bytes& b, unsigned delta_sel = 0, unsigned deadline_sel = 0) {
-  u8(b, 7);
+  u8(b, 8);
   u8(b, delta_sel);
   u8(b, deadline_sel);
   if ((deadline_sel & 0x20U) != 0) u16(b, 1000);
@@ -283,7 +291,8 @@ void control_node() {
       {"flyable-double-timing", false, {0x11, 10, 9, 19, 50}},
       {"travel-safe", false, {0x06, 40, 60, 60, 60, 60, 20, 236, 0, 100, 156}},
       {"travel-slew-gain", true, {0x4A, 10, 20, 30, 40, 50, 0, 1, 2, 3, 4, 6}},
-      {"trigger-off", false, {0x20, 0}},
+      {"trigger-off", false, {0x20, 0, 0}},
+      {"flyable-feedback", true, {0x21, 1, 1}},
   };
   for (const Seed& c : configs) {
     {  // Samples and steps: the normal flow.
@@ -374,6 +383,24 @@ void control_node() {
       cn_step(b, static_cast<unsigned>(k));
     }
     write("control_node", "beyond-pi-jumps", b);
+  }
+  {  // Position reports (op 7) with the flyable profile using them: in sequence, timed out, out of sequence.
+    Bytes b;
+    u8(b, 0);
+    for (unsigned x : {0x21U, 1U, 1U}) u8(b, x);
+    for (int k = 0; k < 12; ++k) {
+      u8(b, 7);
+      u8(b, static_cast<unsigned>(k % 5) | (k == 6 ? 0x40U : 0U) | (k == 9 ? 0x20U : 0U));
+      u8(b, static_cast<unsigned>(static_cast<std::uint8_t>(static_cast<std::int8_t>(k * 7 - 40))));
+      cn_sample(b, k, -k, 0);
+      cn_step(b);
+    }
+    u8(b, 7);
+    u8(b, 0x83);  // fin 3, any counter
+    u8(b, 0x10);
+    u8(b, 5);
+    cn_step(b);
+    write("control_node", "feedback", b);
   }
 }
 

@@ -58,6 +58,43 @@ TEST(CodecGolden, ActuatorCommands) {
   expect_frame(f, 0x0A3, {0x07, 0xA8, 0x61, 0x00}, 0x6F);
 }
 
+TEST(CodecGolden, ActuatorFeedback) {
+  CanFrame f;
+  // Fin 2's position report (ID 0x0B0 + 2), -0.4363 rad = -43630 LSB = 2^24 - 43630 = 0xFF5592 (LE 92 55 FF),
+  // counter 5 | at-travel flag (bit 4): byte 1 = 0x15; CRC over B2 00 | 15 92 55 FF = 0x30.
+  ASSERT_EQ(encode(ActuatorFeedback{2, -0.4363, true, false}, 5, f), Status::ok);
+  expect_frame(f, 0x0B2, {0x15, 0x92, 0x55, 0xFF}, 0x30);
+  // The cavitator after its timeout: 0.1 rad = 10000 = 0x002710, counter 0 | timed-out flag (bit 5) = 0x20;
+  // CRC over B0 00 | 20 10 27 00 = 0xB4.
+  ASSERT_EQ(encode(ActuatorFeedback{0, 0.1, false, true}, 0, f), Status::ok);
+  expect_frame(f, 0x0B0, {0x20, 0x10, 0x27, 0x00}, 0xB4);
+  ActuatorFeedback m;
+  std::uint8_t c = 99;
+  ASSERT_EQ(decode(f, m, c), Status::ok);
+  EXPECT_EQ(m.index, 0);
+  EXPECT_DOUBLE_EQ(m.deflection_rad, 0.1);
+  EXPECT_TRUE(m.timed_out);
+  EXPECT_FALSE(m.at_travel);
+  EXPECT_EQ(c, 0);
+  // Beyond the 24-bit range a measurement saturates at +-(2^23 - 1) LSB and says so (at travel).
+  ASSERT_EQ(encode(ActuatorFeedback{4, 100.0, false, false}, 1, f), Status::ok);
+  expect_frame(f, 0x0B4, {0x11, 0xFF, 0xFF, 0x7F}, crc8_bitwise({0xB4, 0x00, 0x11, 0xFF, 0xFF, 0x7F}));
+  // A command frame is no feedback, an unknown flag bit (6) is reserved, the raw -2^23 is "not available".
+  ASSERT_EQ(encode(ActuatorCommand{1, 0.0, false}, 0, f), Status::ok);
+  EXPECT_EQ(decode(f, m, c), Status::unknown_id);
+  ASSERT_EQ(encode(ActuatorFeedback{1, 0.0, false, false}, 0, f), Status::ok);
+  f.data[1] = static_cast<std::uint8_t>(f.data[1] | 0x40U);
+  f.data[0] = frame_crc(f);
+  EXPECT_EQ(decode(f, m, c), Status::reserved_bits);
+  f.data[1] = 0;
+  f.data[2] = 0x00;
+  f.data[3] = 0x00;
+  f.data[4] = 0x80;
+  f.data[0] = frame_crc(f);
+  EXPECT_EQ(decode(f, m, c), Status::value_not_available);
+  EXPECT_EQ(encode(ActuatorFeedback{5, 0.0, false, false}, 0, f), Status::invalid_argument);
+}
+
 TEST(CodecGolden, SensorFrames) {
   CanFrame f;
   // SENS_ATTITUDE: phi 3.14159, theta -0.20001 rad at 1e-5 rad in 20-bit fields from bits 16 and 36, sample

@@ -240,7 +240,7 @@ TEST(Dbc, AgreesWithTheCodec) {
       frames[current].second[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "-", std::stod(m[5])};
     }
   }
-  ASSERT_EQ(frames.size(), 9u);
+  ASSERT_EQ(frames.size(), 14u) << "five commands, five feedback reports, three sensor frames, the status";
   for (std::uint32_t i = 0; i < kActuatorCount; ++i) {
     const auto& fr = frames.at(kActuatorBaseId + i);
     EXPECT_EQ(fr.first, kActuatorLen);
@@ -251,6 +251,18 @@ TEST(Dbc, AgreesWithTheCodec) {
     EXPECT_TRUE(d.is_signed);
     EXPECT_DOUBLE_EQ(d.scale, kDeflectionLsbRad);
     EXPECT_EQ(fr.second.at("Keepalive").start, 12);
+    // The position report: same deflection field, flags at travel (bit 4 of byte 1) and timed out (bit 5).
+    const auto& fb = frames.at(kFeedbackBaseId + i);
+    EXPECT_EQ(fb.first, kActuatorLen);
+    const Sig& m = fb.second.at("Deflection");
+    EXPECT_EQ(m.start, 16);
+    EXPECT_EQ(m.len, static_cast<int>(kDeflectionBits));
+    EXPECT_TRUE(m.is_signed);
+    EXPECT_DOUBLE_EQ(m.scale, kDeflectionLsbRad);
+    EXPECT_EQ(fb.second.at("AtTravel").start, 12);
+    EXPECT_EQ(fb.second.at("TimedOut").start, 13);
+    EXPECT_EQ(1U << (fb.second.at("AtTravel").start - 12), static_cast<unsigned>(kFlagAtTravel));
+    EXPECT_EQ(1U << (fb.second.at("TimedOut").start - 12), static_cast<unsigned>(kFlagTimedOut));
   }
   struct Want {
     const char* name;
@@ -291,7 +303,7 @@ TEST(Dbc, AgreesWithTheCodec) {
     EXPECT_NEAR(std::stod((*it)[4]), -max, 1e-9) << (*it)[1];
     ++ranged;
   }
-  EXPECT_EQ(ranged, 5 + 8) << "five deflections, eight sensor values";
+  EXPECT_EQ(ranged, 5 + 5 + 8) << "five commanded and five measured deflections, eight sensor values";
   EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
   for (const auto& [id, fr] : frames) {
     EXPECT_EQ(fr.second.at("CRC").start, 0) << id;

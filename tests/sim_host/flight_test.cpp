@@ -152,5 +152,41 @@ TEST(Flight, UnderSaturationTheAppliedInputKeepsTheLoopWhereTheDemandWindsUp) {
   EXPECT_THROW((void)run_closed_loop(flyable(sc, wind), sc, {}), DivergenceError);
 }
 
+TEST(Flight, ASmallFastYawStepFliesWithTheProfilesAccelerationBound) {
+  // roll-step with a 0.05 rad yaw step at the scenarios' 1 rad/s: the cosine ramp asks 2 x 1^2 / 0.05 =
+  // 40 rad/s^2 at its ends, and the tail-only yaw loses the vehicle (measured: diverges at 2.25 s). The flyable
+  // profile's 4 rad/s^2 on yaw stretches the ramp to pi sqrt(0.05 / 8) = 0.25 s, and it flies.
+  const Scenario& sc = find_scenario("roll-step");
+  const Settings step = {{"reference.step_rad", "0,0,0.05"}};
+  Settings unbounded = step;
+  unbounded.emplace_back("reference.step_accel_rad_s2", "0,0,0");
+  EXPECT_THROW((void)run_closed_loop(flyable(sc, unbounded), sc, {}), DivergenceError);
+  const RunSummary s = run_closed_loop(flyable(sc, step), sc, {});
+  EXPECT_LT(s.rms_error_after_1s(0), 0.001 / 57.3) << "roll undisturbed by the yaw step";
+}
+
+TEST(Flight, ActuatorFeedbackHoldsTrackingWhenTheServosAreSlowerThanTheModel) {
+  // pitch-sine-dist over the in-process bus (codec, ControlNode, the actuator nodes' ACT_FB frames), servos
+  // with 60 ms lag where the firmware models 20 ms. Measured RMS error after 1 s (roll, pitch): 0.0537 and
+  // 0.0315 deg without reports, 0.0028 and 0.0052 deg with reports every millisecond used by the firmware
+  // (19x and 6x); the bounds ask for 4x and 2x. Reports sent but not used change nothing at all.
+  const Scenario& sc = find_scenario("pitch-sine-dist");
+  const Settings slow = {{"actuator.fin.lag_s", "0.06"}, {"actuator.cavitator.lag_s", "0.06"}};
+  Settings sent = slow, used = slow;
+  sent.emplace_back("actuator.feedback_ms", "1");
+  used.emplace_back("actuator.feedback_ms", "1");
+  used.emplace_back("node.actuator_feedback", "on");
+  ClosedLoopOptions opt;
+  opt.codec = true;
+  const RunSummary without = run_closed_loop(flyable(sc, slow), sc, opt);
+  const RunSummary ignored = run_closed_loop(flyable(sc, sent), sc, opt);
+  const RunSummary with = run_closed_loop(flyable(sc, used), sc, opt);
+  EXPECT_EQ(ignored.rms_error_after_1s, without.rms_error_after_1s) << "unused reports must change nothing";
+  EXPECT_EQ(ignored.events, without.events);
+  EXPECT_LT(4 * with.rms_error_after_1s(0), without.rms_error_after_1s(0));
+  EXPECT_LT(2 * with.rms_error_after_1s(1), without.rms_error_after_1s(1));
+  EXPECT_EQ(with.extra["can"]["feedback_frames"], 5 * with.steps) << "five reports every step";
+}
+
 }  // namespace
 }  // namespace svsim

@@ -107,6 +107,34 @@ TEST(Hil, CustomVehicleParametersReachTheFirmware) {
   EXPECT_TRUE(slurp(h + "/trace.csv") == slurp(c + "/trace.csv"));
 }
 
+TEST(Hil, ActuatorFeedbackOverTheBusMatchesTheInProcessRun) {
+  REQUIRE_VCAN();
+  // Position reports every 2 ms from each actuator node, used by the firmware, with servos slower than the
+  // firmware's model (60 ms lag against 20 ms): the reports travel the bus and change the loop exactly as the
+  // in-process codec run says.
+  const std::string h = dir("fb_h"), c = dir("fb_c");
+  const std::vector<std::string> sets{"--scenario", "pitch-sine",
+                                      "--profile",  "flyable",
+                                      "--actuator", "servo",
+                                      "--duration", "0.5",
+                                      "--set",      "actuator.feedback_ms=2",
+                                      "--set",      "node.actuator_feedback=on",
+                                      "--set",      "actuator.fin.lag_s=0.06"};
+  std::vector<std::string> hil{"svsim", "hil", "--firmware", kFirmware, "--out-dir", h, "--quiet"};
+  std::vector<std::string> run{"svsim", "run", "--codec", "--out-dir", c, "--quiet"};
+  hil.insert(hil.end(), sets.begin(), sets.end());
+  run.insert(run.end(), sets.begin(), sets.end());
+  ASSERT_EQ(cli(hil), 0);
+  ASSERT_EQ(cli(run), 0);
+  EXPECT_TRUE(slurp(h + "/trace.csv") == slurp(c + "/trace.csv")) << "feedback over vcan differs from in-process";
+  const nlohmann::json sh = load(h + "/summary.json");
+  // 500 steps, a report from each of 5 nodes every 2nd step (k = 0, 2, ..., 498): 250 x 5.
+  EXPECT_EQ(sh["can"]["feedback_frames"], 1250);
+  EXPECT_EQ(sh["can"]["frames_by_id"]["0x0B3"]["frames"], 250);
+  EXPECT_EQ(sh["can"]["accounting"]["simulator_to_firmware"]["missing_at_firmware"], 0);
+  EXPECT_TRUE(std::regex_search(slurp(h + "/candump.log"), std::regex(R"(\) vcan0 0B[0-4]#[0-9A-F]{10}\n)")));
+}
+
 TEST(Hil, MalformedFramesAreRejectedAndCountedAndChangeNothing) {
   REQUIRE_VCAN();
   const std::string clean = dir("clean"), dirty = dir("dirty");

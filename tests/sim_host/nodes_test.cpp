@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "svfc/hal/can/protocol.hpp"
 #include "svsim/nodes/nodes.hpp"
@@ -49,6 +50,50 @@ TEST(ActuatorNodes, ApplyValidCommandsRejectTheRestAndTimeOutToNeutral) {
   svfc::hal::CanFrame sensor;
   ASSERT_EQ(can::encode(can::SensorRates{}, 0, sensor), svfc::Status::ok);
   EXPECT_EQ(nodes.handle(sensor, 0.2), ActuatorNodes::Outcome::not_for_us);
+}
+
+// actuator.feedback_ms in control periods: rounded to the nearest whole period, at least one, 0 = none.
+TEST(ActuatorNodes, FeedbackPeriodInSteps) {
+  EXPECT_EQ(feedback_period_steps(0.0, 1e-3), 0);
+  EXPECT_EQ(feedback_period_steps(1.0, 1e-3), 1);
+  EXPECT_EQ(feedback_period_steps(0.2, 1e-3), 1) << "faster than the control rate: every step";
+  EXPECT_EQ(feedback_period_steps(10.4, 1e-3), 10);
+  EXPECT_EQ(feedback_period_steps(10.6, 1e-3), 11);
+  EXPECT_EQ(feedback_period_steps(5.0, 5e-4), 10);
+}
+
+// Position reports every 3rd step (k = 0, 3, 6), one per live node, each with its own +1 alive counter, the
+// deflection at the codec's resolution, at travel as the bank says, and TimedOut for a node without a command
+// (all of them at start-up; fin 1 after its command). A dead node (silent mask) reports nothing.
+TEST(ActuatorNodes, PositionReportsOnTheirPeriod) {
+  ActuatorNodes nodes(ActuatorNodeConfig{}, Vec5::Zero());
+  const Vec5 pos = (Vec5() << 0.1, -0.2, 0.3, -0.436, 0.0).finished();
+  std::array<svfc::hal::CanFrame, 5> out{};
+  EXPECT_EQ(nodes.feedback(1, 3, pos, 0, out), 0u) << "not a report step";
+  EXPECT_EQ(nodes.feedback(0, 0, pos, 0, out), 0u) << "period 0: no reports";
+  ASSERT_EQ(nodes.feedback(0, 3, pos, 0x08, out), 5u);
+  for (std::uint8_t i = 0; i < 5; ++i) {
+    can::ActuatorFeedback fb;
+    std::uint8_t c = 99;
+    ASSERT_EQ(can::decode(out[i], fb, c), svfc::Status::ok);
+    EXPECT_EQ(fb.index, i);
+    EXPECT_EQ(c, 0);
+    EXPECT_NEAR(fb.deflection_rad, pos(i), 0.5e-5);
+    EXPECT_EQ(fb.at_travel, i == 3);
+    EXPECT_TRUE(fb.timed_out) << "no command yet";
+  }
+  ASSERT_EQ(nodes.handle(cmd(1, 0.2, 0), 0.0), ActuatorNodes::Outcome::accepted);
+  ASSERT_EQ(nodes.feedback(3, 3, pos, 0, out, 0x04), 4u) << "fin 2 dead";
+  std::vector<int> ids;
+  for (std::size_t j = 0; j < 4; ++j) {
+    can::ActuatorFeedback fb;
+    std::uint8_t c = 99;
+    ASSERT_EQ(can::decode(out[j], fb, c), svfc::Status::ok);
+    EXPECT_EQ(c, 1) << "second report of each node";
+    EXPECT_EQ(fb.timed_out, fb.index != 1) << int{fb.index};
+    ids.push_back(fb.index);
+  }
+  EXPECT_EQ(ids, (std::vector<int>{0, 1, 3, 4}));
 }
 
 TEST(SensorNode, ThreeFramesShareTheCounterAndDecodeToTheQuantisedState) {

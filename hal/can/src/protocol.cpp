@@ -171,6 +171,33 @@ Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noex
   return Status::ok;
 }
 
+Status encode(const ActuatorFeedback& m, std::uint8_t counter, CanFrame& out) noexcept {
+  if (m.index >= kActuatorCount) return Status::invalid_argument;
+  std::int32_t raw = 0;
+  bool sat = false;
+  if (!to_field(m.deflection_rad, kDeflectionField, raw, sat)) return Status::invalid_argument;
+  begin(out, kFeedbackBaseId + m.index, kActuatorLen);
+  put_field(out, kDeflectionField.start, kDeflectionField.width,
+            static_cast<std::uint32_t>(raw) & ((1U << kDeflectionBits) - 1U));
+  seal(out, counter,
+       static_cast<std::uint8_t>((m.at_travel || sat ? kFlagAtTravel : 0U) | (m.timed_out ? kFlagTimedOut : 0U)));
+  return Status::ok;
+}
+
+Status decode(const CanFrame& f, ActuatorFeedback& m, std::uint8_t& counter) noexcept {
+  const Status s = verify(f, is_feedback_id(f.id) ? f.id : kFeedbackBaseId, kActuatorLen,
+                          static_cast<std::uint8_t>(kFlagAtTravel | kFlagTimedOut));
+  if (s != Status::ok) return s;
+  const std::int32_t raw = get_signed(f, kDeflectionField);
+  if (raw == -raw_max(kDeflectionBits) - 1) return Status::value_not_available;
+  m.index = static_cast<std::uint8_t>(f.id - kFeedbackBaseId);
+  m.deflection_rad = static_cast<double>(raw) * kDeflectionLsbRad;
+  m.at_travel = (flags_of(f) & kFlagAtTravel) != 0;
+  m.timed_out = (flags_of(f) & kFlagTimedOut) != 0;
+  counter = counter_of(f);
+  return Status::ok;
+}
+
 Status encode(const SensorAttitude& m, std::uint8_t counter, CanFrame& out) noexcept {
   const double v[2] = {m.phi_rad, m.theta_rad};
   return encode_fields(kSensorAttitudeId, v, kAttitudeFields, counter, out, kSampleSeqStart, kSampleSeqBits,

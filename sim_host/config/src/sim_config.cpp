@@ -100,6 +100,10 @@ cfgk::Registry<SimConfig> build_registry() {
   num(
       "actuator.fin.lag_s", "servo first-order time constant (each fin)",
       [](SimConfig& c) -> double& { return c.actuators.fin.lag_s; }, cfgk::positive());
+  num(
+      "actuator.feedback_ms",
+      "each actuator node's position report (ACT_FB) period, rounded to whole control periods; 0: none",
+      [](SimConfig& c) -> double& { return c.actuators.feedback_ms; }, cfgk::non_negative());
   // The emulated sensor's errors.
   const auto sensor3 = [&r](const char* name, const char* help, std::array<double, 3> SensorConfig::*f,
                             cfgk::Range range) {

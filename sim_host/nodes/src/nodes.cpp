@@ -89,6 +89,18 @@ Vec5 quantized_command(const Vec5& u) {
   return out;
 }
 
+Vec5 quantized_feedback(const Vec5& u) {
+  Vec5 out = u;
+  for (std::uint8_t i = 0; i < 5; ++i) {
+    svfc::hal::CanFrame f;
+    can::ActuatorFeedback fb{i, u(i), false, false};
+    std::uint8_t c = 0;
+    if (can::encode(fb, 0, f) == svfc::Status::ok && can::decode(f, fb, c) == svfc::Status::ok)
+      out(i) = fb.deflection_rad;
+  }
+  return out;
+}
+
 ActuatorNodes::ActuatorNodes(const ActuatorNodeConfig& cfg, const Vec5& neutral_rad)
     : cfg_(cfg), neutral_(neutral_rad), command_(neutral_rad) {}
 
@@ -124,6 +136,26 @@ void ActuatorNodes::tick(double t_s) {
       ++counters_.timeouts;
     }
   }
+}
+
+long feedback_period_steps(double feedback_ms, double dt_s) {
+  if (!(feedback_ms > 0.0)) return 0;
+  const long n = std::lround(feedback_ms * 1e-3 / dt_s);
+  return n < 1 ? 1 : n;
+}
+
+std::size_t ActuatorNodes::feedback(long k, long period_steps, const Vec5& position_rad, std::uint8_t at_travel,
+                                    std::array<svfc::hal::CanFrame, 5>& out, std::uint8_t silent) {
+  if (period_steps <= 0 || k % period_steps != 0) return 0;
+  std::size_t n = 0;
+  for (std::uint8_t i = 0; i < 5; ++i) {
+    if (((silent >> i) & 1U) != 0) continue;
+    const can::ActuatorFeedback fb{i, position_rad(i), ((at_travel >> i) & 1U) != 0, !live_[i]};
+    if (can::encode(fb, fb_ctr_[i], out[n]) != svfc::Status::ok) continue;  // not finite: the plant stops first
+    fb_ctr_[i] = static_cast<std::uint8_t>((fb_ctr_[i] + 1U) & 0x0FU);
+    ++n;
+  }
+  return n;
 }
 
 bool ActuatorNodes::any_neutral() const {

@@ -54,6 +54,10 @@ std::string TrafficMeter::table(double duration_s, double bitrate) const {
      << 100.0 * static_cast<double>(baseline_bits_) / capacity << " %); total bus load "
      << 100.0 * static_cast<double>(total_bits()) / capacity << " % incl. " << frames(FrameKind::sensor)
      << " sensor and " << frames(FrameKind::status) << " status frames\n";
+  if (const std::uint64_t fb = frames(FrameKind::feedback); fb > 0) {
+    tx << "    actuator feedback   " << fb << " position reports, bus load "
+       << 100.0 * static_cast<double>(bits(FrameKind::feedback)) / capacity << " %\n";
+  }
   return tx.str();
 }
 
@@ -92,7 +96,7 @@ nlohmann::json TrafficMeter::json(double duration_s, double bitrate) const {
          {"periodic_baseline_frames", baseline_by_actuator_[i]},
          {"percent_of_periodic", pct(static_cast<double>(n), static_cast<double>(baseline_by_actuator_[i]))}});
   }
-  return {
+  nlohmann::json out = {
       {"bitrate_bit_s", bitrate},
       {"duration_s", duration_s},
       {"frames_by_id", by_id},
@@ -125,6 +129,13 @@ nlohmann::json TrafficMeter::json(double duration_s, double bitrate) const {
          baseline_bits_ ? 100.0 * (1.0 - static_cast<double>(act_bits) / static_cast<double>(baseline_bits_)) : 0.0},
         {"note", "triggered + keepalive frames against the same controller sending every step"}}},
   };
+  // Position reports only when there are any (the paper's runs keep their summary to the byte).
+  if (const std::uint64_t fb = frames(FrameKind::feedback); fb > 0) {
+    out["feedback_frames"] = fb;
+    out["bits"]["feedback"] = bits(FrameKind::feedback);
+    out["feedback_bus_load_percent"] = pct(static_cast<double>(bits(FrameKind::feedback)), capacity);
+  }
+  return out;
 }
 
 CandumpLog::CandumpLog(const std::string& path, std::string iface, double epoch_s)

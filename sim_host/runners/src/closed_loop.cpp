@@ -65,6 +65,7 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
   set_final_window(summary, opt.duration_s);
   SensorNoise noise(cfg.sensor);
   const bool noisy = cfg.sensor.noisy();
+  const bool use_feedback = loop.feedback_steps() > 0 && cfg.firmware.node.actuator_feedback;
   Vec5 u_cmd = Vec5::Zero();
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
@@ -73,6 +74,12 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
       SensorSample sample = sample_of(loop.state(), 0);
       noise.apply(sample);
       m = measurement_of<T>(sample);
+    }
+    // The actuators' position reports, as ControlNode hands them to the controller: on their period, at the
+    // codec's resolution, used only when the firmware is configured to use them.
+    if (use_feedback && k % loop.feedback_steps() == 0) {
+      m.deflection_rad = quantized_feedback(loop.position_rad()).template cast<T>();
+      m.deflection_valid = 0x1F;
     }
     const svfc::core::StepResult<T>& r = controller.step(m, reference.at(t));
     if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
@@ -114,8 +121,16 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   // The bus traffic, counted as the host-in-the-loop runner counts it (same frames, same wire bits).
   TrafficMeter meter;
   std::uint8_t base_ctr[5]{};
+  std::array<svfc::hal::CanFrame, 5> reports{};
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
+    // Position reports first: they leave before the sensor sample (protocol.hpp), so the node has them when
+    // the sample completes.
+    const std::size_t nr = nodes.feedback(k, loop.feedback_steps(), loop.position_rad(), loop.at_travel(), reports);
+    for (std::size_t i = 0; i < nr; ++i) {
+      (void)sim_bus->send(reports[i]);
+      meter.record(reports[i], FrameKind::feedback);
+    }
     for (const svfc::hal::CanFrame& f : sensor.frames(loop.state())) {
       (void)sim_bus->send(f);
       meter.record(f, FrameKind::sensor);
@@ -158,6 +173,11 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
                                 {"keepalive_frames_by_actuator", nc.keepalive_frames_by_actuator},
                                 {"deadband_skips", nc.deadband_skips},
                                 {"tx_failures", nc.tx_failures}};
+  if (loop.feedback_steps() > 0) {
+    s.extra["can"]["firmware"]["feedback_frames_by_actuator"] = nc.feedback_frames_by_actuator;
+    s.extra["can"]["firmware"]["feedback_used"] = nc.feedback_used;
+    s.extra["can"]["firmware"]["feedback_resends"] = nc.feedback_resends;
+  }
   s.extra["can"]["actuator_nodes"] = {{"accepted", nodes.counters().accepted},
                                       {"keepalives", nodes.counters().keepalives},
                                       {"timeouts_to_neutral", nodes.counters().timeouts}};

@@ -127,6 +127,7 @@ struct Accounting {
   std::uint64_t fw_lost_on_bus = 0;  ///< Named but not received within the grace time.
   std::uint64_t fw_late = 0;         ///< Received after their grace time (counted as lost, then found).
   std::uint64_t sensor_generated = 0, sensor_silenced = 0, sensor_sent = 0, sensor_tx_failures = 0;
+  std::uint64_t feedback_sent = 0;
   std::uint64_t sensor_missing_at_firmware = 0;  ///< Frames a tick named that svfc never received.
   std::uint64_t foreign_sent = 0, foreign_received = 0, unknown_received = 0, malformed_sent = 0;
   std::uint64_t to_dead_nodes = 0;  ///< Frames for actuator nodes that had died (fault injection).
@@ -209,6 +210,15 @@ class HilSession {
                                  " frames in one step: lower the babble rate");
     };
     out_.clear();
+    // The actuator nodes' position reports first (they leave before the sample: protocol.hpp), through the
+    // same faults as every frame towards the firmware; a dead node reports nothing.
+    std::uint8_t dead = 0;
+    for (int i = 0; i < 5; ++i) {
+      if (faults_.actuator_dead(i, k)) dead = static_cast<std::uint8_t>(dead | (1U << i));
+    }
+    const std::size_t nr =
+        nodes_.feedback(k, loop_.feedback_steps(), loop_.position_rad(), loop_.at_travel(), reports_, dead);
+    for (std::size_t i = 0; i < nr; ++i) faults_.process(0, reports_[i], k, out_);
     const std::array<CanFrame, 3> frames = sensor_.frames(loop_.state());
     acc_.sensor_generated += frames.size();
     if (faults_.sensor_silent(k)) {
@@ -222,8 +232,13 @@ class HilSession {
         ++acc_.sensor_tx_failures;
         continue;
       }
-      ++acc_.sensor_sent;
-      meter_.record(f, FrameKind::sensor);
+      if (can::is_feedback_id(f.id)) {
+        ++acc_.feedback_sent;
+        meter_.record(f, FrameKind::feedback);
+      } else {
+        ++acc_.sensor_sent;
+        meter_.record(f, FrameKind::sensor);
+      }
       log(t, f);
       name(f);
     }
@@ -503,6 +518,7 @@ class HilSession {
                      {"sensor", dir(0)},
                      {"actuator", dir(1)},
                      {"babbled", fc.babbled}};
+    if (acc_.feedback_sent > 0) can["accounting"]["simulator_to_firmware"]["feedback_sent"] = acc_.feedback_sent;
     can["firmware_rx_rejected_last_status"] = acc_.firmware_rejected_last_status;
     can["sensor_tx_failures"] = acc_.sensor_tx_failures;
     const svfc::hal::BusCounters b = bus_.counters();
@@ -547,6 +563,7 @@ class HilSession {
   PlantLoop loop_;
   ActuatorNodes nodes_;
   SensorNode sensor_;
+  std::array<CanFrame, 5> reports_{};
   FaultInjector faults_;
   TrafficMeter meter_;
   std::unique_ptr<CandumpLog> log_;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "svsim/config/sim_config.hpp"
+#include "svsim/nodes/nodes.hpp"
 #include "svsim/output/step_record.hpp"
 #include "svsim/runners/closed_loop.hpp"
 #include "svsim/scenarios/scenario.hpp"
@@ -21,7 +22,8 @@ class PlantLoop {
         h_(cfg.plant.substep_s),
         substeps_(std::llround(dt_ / h_)),
         steps_(std::llround(duration_s / dt_)),
-        x_(initial_state(cfg.plant, sc.initial_euler_rad)) {}
+        x_(initial_state(cfg.plant, sc.initial_euler_rad)),
+        feedback_steps_(feedback_period_steps(cfg.actuators.feedback_ms, dt_)) {}
 
   /// Apply the command in force and integrate one control step from t (RK4 sub-steps, actuator model).
   void advance(double t_s, const Vec5& u_cmd_rad) {
@@ -58,6 +60,12 @@ class PlantLoop {
     return t;
   }
 
+  /// The actuators' deflections now and their at-travel flags (what a position report measures).
+  [[nodiscard]] const Vec5& position_rad() const { return actuators_.position_rad(); }
+  [[nodiscard]] std::uint8_t at_travel() const { return actuators_.at_travel(); }
+  /// Control steps between two position reports (actuator.feedback_ms), 0: none.
+  [[nodiscard]] long feedback_steps() const { return feedback_steps_; }
+
   [[nodiscard]] const State& state() const { return x_; }
   [[nodiscard]] double dt() const { return dt_; }
   [[nodiscard]] long steps() const { return steps_; }
@@ -69,6 +77,7 @@ class PlantLoop {
   double dt_, h_;
   long substeps_, steps_;
   State x_;
+  long feedback_steps_;
 };
 
 }  // namespace svsim

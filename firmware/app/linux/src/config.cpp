@@ -426,6 +426,9 @@ Registry<C> build_firmware_registry() {
                         non_negative()));
   r.add(array_key<C, 3>("reference.step_rate_rad_s", "peak rate of each step's cosine ramp",
                         SVFC_REF(reference.step_rate_rad_s), positive()));
+  r.add(array_key<C, 3>("reference.step_accel_rad_s2",
+                        "peak acceleration of each step's ramp (stretches it when the rate allows more; 0: no bound)",
+                        SVFC_REF(reference.step_accel_rad_s2), non_negative()));
   r.add({"reference.table", "CSV file t,phi,theta,psi replacing the sinusoid and the steps (empty: none)",
          [](C& c, std::string_view v) {
            c.reference_table = Registry<C>::trim(v);
@@ -453,6 +456,9 @@ Registry<C> build_firmware_registry() {
            return why;
          },
          [](const C& c) { return format_number(c.node.deadband_lsb); }});
+  r.add(flag_key<C>("node.actuator_feedback",
+                    "use the actuators' position reports (ACT_FB) as measured deflections (on/off)",
+                    SVFC_REF(node.actuator_feedback)));
   return r;
 }
 #undef SVFC_REF
@@ -530,6 +536,7 @@ app::NodeConfig node_config(const FirmwareConfig& c) {
   n.failsafe_steps = steps(c.node.failsafe_ms);
   n.safe_command_rad = c.node.safe_command_rad;
   n.deadband_lsb = static_cast<std::uint32_t>(c.node.deadband_lsb);
+  n.use_feedback = c.node.actuator_feedback;
   return n;
 }
 

@@ -19,11 +19,21 @@
 //             timeouts fire too. Status frames continue.
 //   recovery  the first fresh sample the controller accepts after failsafe restarts the controller (its
 //             observer and trigger state are stale) and returns to normal; that step is an event.
+// Actuator feedback (ACT_FB_*, optional, at each actuator node's own rate): every report is validated (codec,
+// +1 alive counter per actuator, a deflection beyond 1.1 x the actuator's travel is out_of_range) and counted.
+// With use_feedback, a report that arrived since the last step is that step's measured deflection
+// (Measurement::deflection_valid): it replaces the controller's servo-model estimate, which runs open loop in
+// between and whenever reports stop (no timeout needed: a stale report is simply not used). Whatever
+// use_feedback says, a report that the actuator has gone to neutral on its own timeout (TimedOut) while the
+// node holds a command for it, outside failsafe, makes the next step repeat the held command to that actuator
+// at once (a keepalive, counted as feedback_resends), unless a frame went to it in the last step (in flight).
 // The caller owns the clock and the bus; no heap, no exceptions, O(frames pending) per call.
 #pragma once
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cmath>
 #include <cstdint>
 #include <numbers>
 
@@ -56,6 +66,8 @@ struct NodeConfig {
   /// On an event, an actuator gets a frame only when its quantised command (LSB of ACT_CMD, 1e-5 rad) differs
   /// from the last one sent to it by at least this many LSB; 0 sends every actuator on every event.
   std::uint32_t deadband_lsb = 1;
+  /// Use the actuators' position reports (ACT_FB) as measured deflections.
+  bool use_feedback = false;
   /// Sent once on entering failsafe, clamped to the controller's limits.travel_rad.
   std::array<double, hal::can::kActuatorCount> safe_command_rad{};
 };
@@ -81,6 +93,10 @@ struct NodeCounters {
   std::array<std::uint64_t, hal::can::kActuatorCount> command_frames_by_actuator{}, keepalive_frames_by_actuator{};
   /// Event frames not sent because the actuator's quantised command moved by less than deadband_lsb.
   std::uint64_t deadband_skips = 0;
+  /// Valid position reports received per actuator, those used as measured deflections, and held commands
+  /// repeated because a report said the actuator had timed out to neutral.
+  std::array<std::uint64_t, hal::can::kActuatorCount> feedback_frames_by_actuator{};
+  std::uint64_t feedback_used = 0, feedback_resends = 0;
   RejectCounts rejects{};  ///< Every rejected frame, under its precise reason.
 };
 
@@ -93,6 +109,7 @@ template <typename T> class ControlNode {
               const core::ReferenceConfig& reference = {}) noexcept
       : controller_(cfg),
         node_(node),
+        travel_rad_(cfg.limits.travel_rad),
         bus_(bus),
         reference_(reference),
         dt_s_(cfg.dt_s),
@@ -137,6 +154,9 @@ template <typename T> class ControlNode {
     } else if (f.id == kSensorPsiVelocityId && !f.extended) {
       s = decode(f, vel, ctr);
       i = 2;
+    } else if (is_feedback_id(f.id) && !f.extended) {
+      on_feedback(f);
+      return false;
     } else if (!f.extended && (is_actuator_id(f.id) || f.id == kFirmwareStatusId)) {
       return false;  // our own traffic as other nodes see it (or a peer's); not for this node
     } else {
@@ -187,7 +207,14 @@ template <typename T> class ControlNode {
       ++counters_.stale_steps;
     } else {
       if (mode_ == Mode::failsafe) controller_.reset();  // recovery: restart from the fresh sample
+      if (node_.use_feedback && fb_fresh_ != 0) {
+        for (Eigen::Index i = 0; i < 5; ++i) sample_.deflection_rad(i) = T(fb_rad_[static_cast<std::size_t>(i)]);
+        sample_.deflection_valid = fb_fresh_;
+        counters_.feedback_used += static_cast<std::uint64_t>(std::popcount(fb_fresh_));
+      }
+      fb_fresh_ = 0;
       const core::StepResult<T>& r = controller_.step(sample_, reference_.at(static_cast<double>(k) * dt_s_));
+      sample_.deflection_valid = 0;
       out.status = r.status;
       good = r.status == Status::ok;
       if (!good) ++counters_.held_steps;
@@ -222,6 +249,7 @@ template <typename T> class ControlNode {
     if (mode_ == Mode::failsafe) ++counters_.failsafe_steps;
     last_status_ = out.status;
     if (mode_ != Mode::failsafe && have_command_) send_keepalives(k, out);
+    else fb_neutral_ = 0;  // failsafe: the actuators are meant to time out
     // Status on its period, by the clock: a step index that jumps (skipped periods) still gets its frame.
     if (node_.status_steps != 0 && (!status_sent_ || k - last_status_step_ >= node_.status_steps)) {
       send_status(out);
@@ -292,11 +320,36 @@ template <typename T> class ControlNode {
     force_all_ = false;
   }
 
+  /// A position report (ACT_FB): validate, count, keep the deflection for the next step. O(1).
+  void on_feedback(const hal::CanFrame& f) noexcept {
+    hal::can::ActuatorFeedback fb{};
+    std::uint8_t ctr = 0;
+    Status s = hal::can::decode(f, fb, ctr);
+    // A report beyond the travel stop (10 % allowed for the stop's compliance) is a broken position sensor.
+    if (s == Status::ok && !(std::abs(fb.deflection_rad) <= 1.1 * travel_rad_[fb.index])) s = Status::out_of_range;
+    if (s == Status::ok) s = fb_seq_[fb.index].check(ctr);
+    if (s != Status::ok) {
+      (void)counters_.rejects.add(s);
+      return;
+    }
+    fb_seq_[fb.index].commit(ctr);
+    ++counters_.feedback_frames_by_actuator[fb.index];
+    fb_rad_[fb.index] = fb.deflection_rad;
+    fb_fresh_ = static_cast<std::uint8_t>(fb_fresh_ | (1U << fb.index));
+    if (fb.timed_out) fb_neutral_ = static_cast<std::uint8_t>(fb_neutral_ | (1U << fb.index));
+  }
+
   /// A keepalive (its held command, flagged) to each actuator not addressed this step and silent for
-  /// keepalive_steps. O(actuators).
+  /// keepalive_steps, or reported gone to neutral (ACT_FB TimedOut) with no frame to it in the last step.
+  /// O(actuators).
   void send_keepalives(std::uint64_t k, StepOutcome& out) noexcept {
+    const std::uint8_t neutral = fb_neutral_;
+    fb_neutral_ = 0;
     for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
-      if ((attempted_ & (1U << i)) != 0U || k - last_tx_step_[i] < node_.keepalive_steps) continue;
+      if ((attempted_ & (1U << i)) != 0U) continue;
+      const bool resend = (neutral & (1U << i)) != 0U && k - last_tx_step_[i] > 1;
+      if (!resend && k - last_tx_step_[i] < node_.keepalive_steps) continue;
+      if (resend) ++counters_.feedback_resends;
       hal::CanFrame f;
       if (hal::can::encode(hal::can::ActuatorCommand{i, static_cast<double>(held_(i)), true}, act_ctr_[i], f) !=
           Status::ok) {
@@ -352,6 +405,7 @@ template <typename T> class ControlNode {
 
   core::Controller<T> controller_;
   NodeConfig node_;
+  std::array<double, hal::can::kActuatorCount> travel_rad_;
   hal::CanBus& bus_;
   core::ReferenceGenerator<T> reference_;
   double dt_s_;
@@ -368,6 +422,11 @@ template <typename T> class ControlNode {
   std::uint16_t sample_seq_ = 0;
   bool have_sample_ = false;
   std::uint64_t sample_step_ = 0;
+
+  hal::can::SequenceCheck fb_seq_[hal::can::kActuatorCount]{};
+  std::array<double, hal::can::kActuatorCount> fb_rad_{};  ///< Each actuator's last reported deflection.
+  std::uint8_t fb_fresh_ = 0;    ///< Bit i: a report from actuator i arrived since the last controller step.
+  std::uint8_t fb_neutral_ = 0;  ///< Bit i: actuator i reported it went to neutral on its timeout.
 
   std::uint8_t act_ctr_[hal::can::kActuatorCount]{};
   std::uint8_t status_ctr_ = 0;

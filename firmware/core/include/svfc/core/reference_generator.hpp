@@ -3,7 +3,10 @@
 // axis (roll, pitch, yaw):
 //   sinusoid  offset + A cos(omega t + phase)               (the paper's Sec. 4 reference is of this form)
 //   step      a step of `step_rad` at `step_time_s`, rate-limited: a cosine ramp whose peak rate is
-//             `step_rate_rad_s` (duration pi |A| / (2 rate)), so the reference and its rate are continuous
+//             `step_rate_rad_s` (duration pi |A| / (2 rate)), so the reference and its rate are continuous;
+//             with `step_accel_rad_s2` > 0 also acceleration-limited: the ramp is stretched to at least
+//             pi sqrt(|A| / (2 accel)), so its peak acceleration |A| pi^2 / (2 T^2) stays within the bound
+//             (a rate limit alone lets a small step demand 2 rate^2 / |A|)
 //   table     X1d(t) from a table of (t, phi, theta, psi) rows, cubic Hermite between rows with
 //             Catmull-Rom slopes (continuous X1d and its rate), held at the ends; the table's storage
 //             belongs to the caller (the core never allocates): set_table() takes a view of it
@@ -25,6 +28,7 @@ struct ReferenceConfig {
   std::array<double, 3> step_rad{0.0, 0.0, 0.0};
   std::array<double, 3> step_time_s{1.0, 1.0, 1.0};
   std::array<double, 3> step_rate_rad_s{1.0, 1.0, 1.0};
+  std::array<double, 3> step_accel_rad_s2{0.0, 0.0, 0.0};  ///< Peak ramp acceleration; 0: no bound.
 };
 
 /// One row of a reference table: t (s) and X1d (rad).
@@ -63,7 +67,11 @@ template <typename T> class ReferenceGenerator {
       const double a = cfg_.step_rad[i];
       if (a == 0.0) continue;
       const auto k = static_cast<Eigen::Index>(i);
-      const double duration = kPi * std::abs(a) / (2.0 * cfg_.step_rate_rad_s[i]);
+      double duration = kPi * std::abs(a) / (2.0 * cfg_.step_rate_rad_s[i]);
+      if (const double acc = cfg_.step_accel_rad_s2[i]; acc > 0.0) {
+        const double t_acc = kPi * std::sqrt(std::abs(a) / (2.0 * acc));
+        if (t_acc > duration) duration = t_acc;
+      }
       const double tt = t_s - cfg_.step_time_s[i];
       if (tt >= duration) {
         r.x1d_rad(k) += T(a);

@@ -77,11 +77,17 @@ class SensorNode {
 
 /// Round-trip a command through the actuator frame codec (what an actuator node applies).
 [[nodiscard]] Vec5 quantized_command(const Vec5& u_rad);
+/// Round-trip deflections through the position-report codec (what the firmware receives of them).
+[[nodiscard]] Vec5 quantized_feedback(const Vec5& position_rad);
 
 struct ActuatorNodeConfig {
   double timeout_s = 0.15;         ///< No valid command or keepalive for this long: go to neutral.
   double accept_limit_rad = 32.0;  ///< Commands beyond this are out of range and rejected.
 };
+
+/// The control steps between two position reports of each actuator node (actuator.feedback_ms rounded to
+/// whole periods, at least 1); 0 when feedback_ms is 0 (no reports).
+[[nodiscard]] long feedback_period_steps(double feedback_ms, double dt_s);
 
 struct ActuatorNodeCounters {
   std::uint64_t accepted = 0, keepalives = 0, timeouts = 0;
@@ -96,6 +102,11 @@ class ActuatorNodes {
   Outcome handle(const svfc::hal::CanFrame& f, double t_s);
   /// Apply the timeout at time t.
   void tick(double t_s);
+  /// The position reports (ACT_FB) due at step k, every `period_steps` (0: none): each actuator's measured
+  /// deflection and its at-travel flag, and whether it went to neutral on its timeout. Returns how many
+  /// frames were written to `out` (at most 5); a node in `silent` (bit i: dead) reports nothing.
+  std::size_t feedback(long k, long period_steps, const Vec5& position_rad, std::uint8_t at_travel,
+                       std::array<svfc::hal::CanFrame, 5>& out, std::uint8_t silent = 0);
   [[nodiscard]] const Vec5& command_rad() const { return command_; }
   [[nodiscard]] const ActuatorNodeCounters& counters() const { return counters_; }
   [[nodiscard]] bool any_neutral() const;
@@ -107,6 +118,7 @@ class ActuatorNodes {
   std::array<svfc::hal::can::SequenceCheck, 5> seq_{};
   std::array<double, 5> last_valid_t_{};
   std::array<bool, 5> live_{};
+  std::array<std::uint8_t, 5> fb_ctr_{};
   ActuatorNodeCounters counters_{};
 };
 

@@ -15,8 +15,9 @@
 
 namespace svsim {
 
-/// injected: frames of a foreign node (the fault injector's babbler, malformed-frame injection).
-enum class FrameKind { sensor, actuator, keepalive, status, injected };
+/// injected: frames of a foreign node (the fault injector's babbler, malformed-frame injection); feedback:
+/// the actuator nodes' position reports (ACT_FB, only with actuator.feedback_ms > 0).
+enum class FrameKind { sensor, actuator, keepalive, status, injected, feedback };
 
 class TrafficMeter {
  public:

@@ -27,6 +27,8 @@ struct ActuatorConfig {
   ServoParams fin{0.436, 10.5, 0.02};
   /// Where every actuator goes when the command times out (host-in-the-loop).
   Vec5 neutral_rad = Vec5::Zero();
+  /// Each actuator node's position report (ACT_FB) period; 0: the nodes report nothing (the default).
+  double feedback_ms = 0.0;
 };
 
 /// The five actuators' state. Not thread-safe; O(1) per call.

@@ -241,6 +241,9 @@ struct NodeSettings {
   /// On an event, only actuators whose quantised command moved by at least this many LSB (1e-5 rad) get a
   /// frame; a whole number 0..8388607, 0 = every actuator on every event.
   double deadband_lsb = 1.0;
+  /// Use the actuators' position reports (ACT_FB) as measured deflections (the simulator sends them with
+  /// actuator.feedback_ms > 0).
+  bool actuator_feedback = false;
 };
 
 /// What the firmware process is configured with: the controller core, the application node and the

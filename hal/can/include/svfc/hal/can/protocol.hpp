@@ -9,6 +9,8 @@
 // | ID          | frame              | len | signals (bit start|width, two's complement unless noted)      |
 // | 0x0A0       | ACT_CMD_CAV        | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad              |
 // | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 4   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)           |
+// | 0x0B0       | ACT_FB_CAV         | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad (measured)   |
+// | 0x0B1-0x0B4 | ACT_FB_FIN1..4     | 5   | deflection_rad (the fin's measured deflection)                  |
 // | 0x110       | SENS_ATTITUDE      | 8   | phi 16|20, theta 36|20, LSB 1e-5 rad, +-5.24287 rad;            |
 // |             |                    |     | sample_seq 56|8 unsigned (mod 256)                              |
 // | 0x111       | SENS_RATES         | 8   | p 16|16, q 32|16, r 48|16, LSB 1e-3 rad/s, +-32.767 rad/s        |
@@ -17,7 +19,11 @@
 // | 0x1F0       | FC_STATUS          | 8   | status u8, mode u8, events u16, rx_rejected u16                 |
 // The most negative raw value of a signed field (0x8000 for 16 bits, -2^23 for 24, -2^19 for 20, -2^13 for 14) is "not
 // available" and always rejected. Actuator flag bit 4: keepalive (a repeat of the held command, not a new
-// event). Sensor flag bit 4: a value was saturated at the range limit.
+// event). Sensor flag bit 4: a value was saturated at the range limit. Actuator feedback (ACT_FB, sent by
+// each actuator node at its own rate, optional) flag bit 4: the actuator is at its travel stop; bit 5: the
+// node has gone to neutral after its command timeout (it holds no command from the firmware).
+// The feedback IDs sit between the commands and the sensors: a command always wins arbitration, and a
+// deflection sampled with a sensor sample leaves before it, so a receiver has it when the sample completes.
 // Why this packing (docs/traffic.md): the attitude LSB feeds the trigger through S = e2 + P e1 (chi2 P =
 // 30000 1/s^2 on roll), so the angles need 1e-5 rad (at 1e-4 rad the bus raised paper-4.1's trigger ratio
 // from 39.12 % to 58.04 %); the rates' 1 mrad/s does not (chi2 + P = 370 1/s). Three classic frames hold 144
@@ -36,6 +42,7 @@ namespace svfc::hal::can {
 
 inline constexpr std::uint32_t kActuatorBaseId = 0x0A0;
 inline constexpr std::uint32_t kActuatorCount = 5;
+inline constexpr std::uint32_t kFeedbackBaseId = 0x0B0;
 inline constexpr std::uint32_t kSensorAttitudeId = 0x110;
 inline constexpr std::uint32_t kSensorRatesId = 0x111;
 inline constexpr std::uint32_t kSensorPsiVelocityId = 0x112;
@@ -65,18 +72,33 @@ inline constexpr std::int32_t kRawMax = raw_max(16);
 
 inline constexpr std::uint8_t kFlagKeepalive = 0x1;  ///< Actuator frames (flags nibble bit 0).
 inline constexpr std::uint8_t kFlagSaturated = 0x1;  ///< Sensor frames.
+inline constexpr std::uint8_t kFlagAtTravel = 0x1;   ///< Actuator feedback: at the travel stop.
+inline constexpr std::uint8_t kFlagTimedOut = 0x2;   ///< Actuator feedback: gone to neutral on its timeout.
 
-static_assert(kActuatorBaseId + kActuatorCount - 1 < kSensorAttitudeId, "actuator IDs must win arbitration");
+static_assert(kActuatorBaseId + kActuatorCount - 1 < kFeedbackBaseId, "commands must win arbitration");
+static_assert(kFeedbackBaseId + kActuatorCount - 1 < kSensorAttitudeId, "feedback leaves before a sample");
 static_assert(kFirmwareStatusId <= kMaxStandardId, "11-bit IDs");
 
 [[nodiscard]] constexpr bool is_actuator_id(std::uint32_t id) noexcept {
   return id >= kActuatorBaseId && id < kActuatorBaseId + kActuatorCount;
 }
 
+[[nodiscard]] constexpr bool is_feedback_id(std::uint32_t id) noexcept {
+  return id >= kFeedbackBaseId && id < kFeedbackBaseId + kActuatorCount;
+}
+
 struct ActuatorCommand {
   std::uint8_t index = 0;  ///< 0 cavitator, 1..4 fins.
   double deflection_rad = 0.0;
   bool keepalive = false;
+};
+
+/// ACT_FB_*: what an actuator node measures of its own deflection (a CAN servo's position report).
+struct ActuatorFeedback {
+  std::uint8_t index = 0;  ///< 0 cavitator, 1..4 fins.
+  double deflection_rad = 0.0;
+  bool at_travel = false;  ///< At its travel stop.
+  bool timed_out = false;  ///< Gone to neutral after its command timeout.
 };
 
 /// SENS_ATTITUDE: roll and pitch, and the sample's sequence number (mod 256).
@@ -117,6 +139,8 @@ struct FirmwareStatus {
 // Encoders: fill `out` completely (ID, len, CRC, counter). Cost O(len). On failure nothing is written.
 /// invalid_argument when index > 4 or the value is not finite; out_of_range outside +-83.88607 rad (24 bits).
 [[nodiscard]] Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept;
+/// invalid_argument when index > 4 or not finite; a deflection outside +-83.88607 rad saturates (at_travel set).
+[[nodiscard]] Status encode(const ActuatorFeedback& m, std::uint8_t counter, CanFrame& out) noexcept;
 /// Sensor values outside their range are saturated and flagged; non-finite values are invalid_argument.
 [[nodiscard]] Status encode(const SensorAttitude& m, std::uint8_t counter, CanFrame& out) noexcept;
 [[nodiscard]] Status encode(const SensorRates& m, std::uint8_t counter, CanFrame& out) noexcept;
@@ -130,6 +154,7 @@ struct FirmwareStatus {
 // value_not_available (raw 0x8000), out_of_range (FC_STATUS: a status byte that is no svfc::Status).
 // The alive counter is the receiver's to check (SequenceCheck). O(len).
 [[nodiscard]] Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, ActuatorFeedback& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorAttitude& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorRates& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorPsiVelocity& m, std::uint8_t& counter) noexcept;
