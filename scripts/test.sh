@@ -2,10 +2,10 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Runs every test: installs what is missing, then for each preset its workflow preset (CMakePresets.json:
 # configure, build with warnings as errors, test with the preset's label filter):
-#   host-debug              unit tests (-O0)
-#   host-asan               unit and closed-loop tests under AddressSanitizer + UBSan (-O2)
+#   host-asan               unit and closed-loop tests under AddressSanitizer + UBSan (-O2, assertions on)
 #   fuzz                    the libFuzzer targets (clang), each 5 s from its seed corpus
-#   host-release            builds the benchmarks, svsim and svfc; clang-tidy on firmware/, hal/ and
+#   host-release            builds the benchmarks, svsim and svfc and runs every test but hil optimised (the
+#                           allocation-counting suites among them); clang-tidy on firmware/, hal/ and
 #                           common/ with its compile commands (scripts/clang-tidy.sh); then the test preset hil runs the
 #                           host-in-the-loop tests over real SocketCAN vcan (inside the qemu VM of
 #                           scripts/vcan-vm.sh when this kernel has no CAN); with its svsim,
@@ -21,13 +21,13 @@ bash scripts/setup.sh all
 # Parallelism of the workflows' build and test steps (the presets leave it to these).
 export CMAKE_BUILD_PARALLEL_LEVEL=${CMAKE_BUILD_PARALLEL_LEVEL:-$(nproc)}
 export CTEST_PARALLEL_LEVEL=${CTEST_PARALLEL_LEVEL:-$(nproc)}
-echo "=== preset host-debug: configure, build, unit tests"
-cmake --workflow --preset host-debug
+# host-debug (-O0) is a developer's preset, not run here: the same unit tests run under host-asan with the
+# assertions on, in host-release and on aarch64.
 echo "=== preset host-asan: configure, build, unit and closed-loop tests under ASan + UBSan"
 cmake --workflow --preset host-asan
 echo "=== preset fuzz: libFuzzer targets (clang-14, ASan + UBSan), 5 s each from the seed corpora"
 cmake --workflow --preset fuzz
-echo "=== preset host-release: build (benchmarks, svsim, svfc), host-in-the-loop tests over vcan"
+echo "=== preset host-release: build (benchmarks, svsim, svfc), every test but hil; then hil over vcan"
 cmake --workflow --preset host-release
 echo "=== clang-tidy on firmware/, hal/, common/ (zero findings)"
 bash scripts/clang-tidy.sh build/host-release

@@ -35,11 +35,12 @@ svfc_test(firmware_core_tests LABEL unit
   LIBS svfc::core)
 
 # Replaces malloc/operator new to count them: its own executable. The sanitizers own malloc, so this suite
-# is built in the plain presets (host-debug runs it in CI) and not under host-asan.
+# is built in the plain presets (scripts/test.sh runs it in host-release and aarch64) and not under host-asan.
 if(NOT SVFC_SANITIZE)
   svfc_test(firmware_no_alloc_tests LABEL unit
-    SOURCES firmware/no_alloc_test.cpp
+    SOURCES firmware/no_alloc_test.cpp support/counting_allocator.cpp
     LIBS svfc::core svsim_plant)
+  target_include_directories(firmware_no_alloc_tests PRIVATE support)
 endif()
 
 svfc_test(closed_loop_tests LABEL closed_loop
@@ -66,6 +67,7 @@ svfc_test(hal_tests LABEL unit
   SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp hal/dbc_values_test.cpp
   LIBS svfc::can_protocol svfc_hal_inprocess)
 target_compile_definitions(hal_tests PRIVATE SVFC_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/svfc.dbc")
+target_include_directories(hal_tests PRIVATE support)
 
 # SecOC-style authentication: AES/CMAC vectors, both backends, freshness, sync; the key file (hosted).
 svfc_test(hal_secoc_tests LABEL unit
@@ -73,8 +75,9 @@ svfc_test(hal_secoc_tests LABEL unit
   LIBS svfc::secoc svfc::secoc_keyfile)
 if(NOT SVFC_SANITIZE)
   svfc_test(hal_secoc_no_alloc_tests LABEL unit
-    SOURCES hal/secoc_no_alloc_test.cpp
+    SOURCES hal/secoc_no_alloc_test.cpp support/counting_allocator.cpp
     LIBS svfc::secoc)
+  target_include_directories(hal_secoc_no_alloc_tests PRIVATE support)
 endif()
 
 # Host-in-the-loop over real vcan: label hil, run inside the VM by scripts/test.sh.
@@ -87,6 +90,7 @@ add_dependencies(hil_tests svfc)
 svfc_test(firmware_app_tests LABEL unit
   SOURCES firmware/control_node_test.cpp firmware/control_node_modes_test.cpp
   LIBS svfc::app svfc_hal_inprocess)
+target_include_directories(firmware_app_tests PRIVATE support)
 
 svfc_test(board_selftest_tests LABEL unit
   SOURCES firmware/selftest_test.cpp

@@ -800,6 +800,40 @@ class Study:
             "Cells: RMS error after 1 s, roll / pitch (deg) (trigger ratio, peak servo deflection / travel). "
             "With the offset start the pitch RMS is dominated by the transient of the offset itself.")
 
+    # ---------------------------------------------------------- allocation priority and redistribution
+    def allocation(self):
+        """Table E3: the allocation's priority and redistribution under heavy saturation (fins cut, plant and
+        firmware alike), the flyable profile's choice against the other three combinations."""
+        combos = [("pitch,roll,heave,yaw", "on"), ("pitch,roll,heave,yaw", "off"), ("pitch,heave,roll,yaw", "on"),
+                  ("pitch,heave,roll,yaw", "off")]
+        cases = [("pitch-sine-dist", 0.18), ("pitch-sine-dist", 0.16), ("pitch-sine-dist", 0.12),
+                 ("pitch-sine-dist", 0.1), ("roll-step-dist", 0.15), ("roll-step-dist", 0.1)]
+        rows = []
+        for sc, tv in cases:
+            cells, cmd = [], ""
+            for prio, red in combos:
+                sets = ["actuator.fin.travel_rad=%g" % tv, "limits.travel_rad=0.349,%g,%g,%g,%g" % (tv, tv, tv, tv),
+                        "allocation.priority=" + prio, "allocation.redistribute=" + red]
+                r = self.run("alloc_%s_%g_%s_%s" % (sc, tv, prio.replace(",", ""), red), sc, "flyable", sets=sets)
+                if r["status"] == "ok":
+                    sm = r["summary"]
+                    cells.append("%.4f / %.4f (at travel %.0f %%)" % (
+                        sm["rms_error_after_1s"][0] * DEG, sm["rms_error_after_1s"][1] * DEG,
+                        100 * max(sm["actuators"]["time_at_travel"])))
+                elif r["status"] == "diverged":
+                    cells.append("**diverges at %.2f s**" % r["t_div"])
+                else:
+                    cells.append("invalid: " + r["message"][:80])
+                if not cmd:
+                    cmd = r["cmd"]
+            rows.append(["%s, fins %g rad" % (sc, tv)] + cells + ["`%s`" % cmd])
+        self.table(
+            "Table E3: allocation priority and redistribution under saturation, flyable, servo, %g s" % self.duration,
+            ["case (fin travel cut in the plant and in limits.travel_rad)"] +
+            ["%s, redistribute %s%s" % (p, r, " (the profile)" if (p, r) == combos[0] else "") for p, r in combos] +
+            ["command (first column)"], rows,
+            "Cells: RMS error after 1 s, roll / pitch (deg) (largest fraction of steps any actuator spent at travel).")
+
     # ---------------------------------------------------------- windup
     def windup(self):
         """observer.input applied vs eta when the allocator clips: the fins' travel reduced (plant and firmware)."""
@@ -807,7 +841,10 @@ class Study:
         for tv in (0.22, 0.2, 0.18, 0.16):
             cells, cmd = [], ""
             for inp in ("applied", "eta"):
+                # Heave served before roll, no redistribution: the allocation that lets roll saturate (Table E3),
+                # so that an observer fed with the demand can wind up.
                 sets = ["actuator.fin.travel_rad=%g" % tv, "limits.travel_rad=0.349,%g,%g,%g,%g" % (tv, tv, tv, tv),
+                        "allocation.priority=pitch,heave,roll,yaw", "allocation.redistribute=off",
                         "observer.input=" + inp]
                 r = self.run("windup_%g_%s" % (tv, inp), "pitch-sine-dist", "flyable", sets=sets)
                 runs[(tv, inp)] = r
@@ -822,7 +859,8 @@ class Study:
                 if inp == "eta":
                     cmd = r["cmd"]
             rows.append(["%g rad" % tv] + cells + ["`%s`" % cmd])
-        self.table("Table E2: anti-windup, pitch-sine-dist with the fins' travel reduced (servo and limits.travel_rad)",
+        self.table("Table E2: anti-windup, pitch-sine-dist with the fins' travel reduced (servo and limits.travel_rad), "
+                   "heave served before roll without redistribution (the allocation under which roll saturates)",
                    ["fin travel", "observer.input = applied (flyable)", "observer.input = eta (the law's tau)",
                     "command (eta column)"], rows,
                    "Cells: RMS error after 1 s roll / pitch (deg) (max after 1 s; largest time at travel). The weight "
@@ -1025,6 +1063,7 @@ def main():
         st.yaw()
     if "e" in parts:
         st.ablation()
+        st.allocation()
         st.windup()
     if "f" in parts:
         st.feedback()

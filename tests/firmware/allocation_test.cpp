@@ -86,7 +86,7 @@ TEST(PrioritizedAllocationHand, PseudoInverseOfTheCraftedMatrix) {
 //          u = (0.4, 0.2, 1.0, 1.0, 0.2), fins 2 and 3 at travel (saturated bits 2, 3 = 0b01100).
 // Check: E u = (roll 2.4 = 0.8 * 3, pitch 1.2, yaw 0.8 = 0.8 * 1). The heave demand is ignored with 3 rows.
 TEST(PrioritizedAllocationHand, ThreeRowsPitchFirst) {
-  const PrioritizedAllocation<double> a(crafted(), false, kCraftedTravel, kPitchFirst);
+  const PrioritizedAllocation<double> a(crafted(), false, kCraftedTravel, kPitchFirst, false);
   ASSERT_TRUE(a.full_rank());
   for (double heave : {0.0, 5.0}) {
     const Allocation<double> r = a.allocate(V4(3.0, 1.2, 1.0, heave));
@@ -113,7 +113,7 @@ TEST(PrioritizedAllocationHand, ThreeRowsPitchFirst) {
 //   yaw:   fin 3 would reach 1.15, s = (1 - 0.65) / 0.5 = 0.7: u = (0.5, 0.3, 1.0, 1.0, 0.3);
 //   saturated: cavitator, fins 2 and 3 (0b01101). E u = (2.6, 1.2, 0.7, 0.3) = achieved .* demand.
 TEST(PrioritizedAllocationHand, FourRowsHeaveSecond) {
-  const PrioritizedAllocation<double> a(crafted(), true, kCraftedTravel, kPitchFirst);
+  const PrioritizedAllocation<double> a(crafted(), true, kCraftedTravel, kPitchFirst, false);
   ASSERT_TRUE(a.full_rank());
   const Allocation<double> r = a.allocate(V4(3.0, 1.2, 1.0, 0.6));
   EXPECT_LT((r.u - V5(0.5, 0.3, 1.0, 1.0, 0.3)).cwiseAbs().maxCoeff(), 1e-15) << r.u.transpose();
@@ -128,19 +128,47 @@ TEST(PrioritizedAllocationHand, FourRowsHeaveSecond) {
 // When the first axis alone does not fit, it gets the largest fraction that does and nothing else moves the
 // saturated actuator further: pitch 3 -> (1, 0, 1, 0, -1), the cavitator limit 0.5 gives s = 0.5.
 TEST(PrioritizedAllocationHand, FirstAxisScaledWhenItAloneDoesNotFit) {
-  const PrioritizedAllocation<double> a(crafted(), false, kCraftedTravel, kPitchFirst);
+  const PrioritizedAllocation<double> a(crafted(), false, kCraftedTravel, kPitchFirst, false);
   const Allocation<double> r = a.allocate(V4(0.0, 3.0, 0.0, 0.0));
   EXPECT_NEAR(r.achieved(1), 0.5, 1e-15);
   EXPECT_LT((r.u - V5(0.5, 0.0, 0.5, 0.0, -0.5)).cwiseAbs().maxCoeff(), 1e-15);
   EXPECT_EQ(r.saturated, 0b00001);
   // Another priority changes who wins: roll first takes the fins' travel (4 fins x 0.25 x 4 = 1 each)...
   const PrioritizedAllocation<double> roll_first(crafted(), false, kCraftedTravel,
-                                                 {Axis::roll, Axis::pitch, Axis::yaw, Axis::heave});
+                                                 {Axis::roll, Axis::pitch, Axis::yaw, Axis::heave}, false);
   const Allocation<double> q = roll_first.allocate(V4(4.0, 1.2, 0.0, 0.0));
   EXPECT_EQ(q.achieved(0), 1.0);
   // ...so pitch (0.4, 0, 0.4, 0, -0.4) finds fin 2 at 1.0 already: s = 0, pitch gets nothing.
   EXPECT_EQ(q.achieved(1), 0.0);
   EXPECT_LT((q.u - V5(0.0, 1.0, 1.0, 1.0, 1.0)).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+// The same three-row case as ThreeRowsPitchFirst with redistribution, demand roll 3, pitch 1.2, yaw 1:
+//   pitch: (0.4, 0, 0.4, 0, -0.4) in full;
+//   roll:  s = 0.8 as before, u = (0.4, 0.6, 1.0, 0.6, 0.2), fin 2 at travel, 0.6 of roll unmet. Freeze fin 2
+//          (zero its column): rows roll (0,1,0,1,1), pitch (1,0,0,0,-1), yaw (0,-1,0,1,0), Gram
+//          [[3,-1,0],[-1,2,0],[0,0,2]], whose inverse's first column is (2/5, 1/5, 0); the direction that
+//          moves roll only is (2/5) roll + (1/5) pitch = (0.2, 0.4, 0, 0.4, 0.2). Times 0.6: (0.12, 0.24, 0,
+//          0.24, 0.12); the cavitator would reach 0.52 > 0.5, s = 0.1 / 0.12 = 5/6: u = (0.5, 0.8, 1.0, 0.8,
+//          0.3), 0.1 still unmet. Freeze the cavitator too: rows roll (0,1,0,1,1), pitch (0,0,0,0,-1), yaw
+//          (0,-1,0,1,0), Gram [[3,-1,0],[-1,1,0],[0,0,2]], first column of the inverse (1/2, 1/2, 0):
+//          direction (0, 0.5, 0, 0.5, 0); times 0.1 it fits: u = (0.5, 0.85, 1.0, 0.85, 0.3), roll in full;
+//   yaw:   (0, -0.5, 0, 0.5, 0): fin 3 would reach 1.35, s = 0.15 / 0.5 = 0.3: u = (0.5, 0.7, 1.0, 1.0, 0.3);
+//          cavitator, fins 2 and 3 at travel leave two columns for three rows: no redistribution, yaw 0.3.
+// Check: E u = (3.0, 1.2, 0.3): roll and pitch in full, where the plain allocation served roll 0.8.
+TEST(PrioritizedAllocationHand, RedistributionServesTheUnmetPartWithTheFreeActuators) {
+  const PrioritizedAllocation<double> a(crafted(), false, kCraftedTravel, kPitchFirst, true);
+  const Allocation<double> r = a.allocate(V4(3.0, 1.2, 0.0, 0.0));
+  EXPECT_LT((r.u - V5(0.5, 0.85, 1.0, 0.85, 0.3)).cwiseAbs().maxCoeff(), 1e-12) << r.u.transpose();
+  EXPECT_NEAR(r.achieved(0), 1.0, 1e-12);
+  EXPECT_EQ(r.achieved(1), 1.0);
+  EXPECT_EQ(r.saturated, 0b00101);
+  const Allocation<double> y = a.allocate(V4(3.0, 1.2, 1.0, 0.0));
+  EXPECT_LT((y.u - V5(0.5, 0.7, 1.0, 1.0, 0.3)).cwiseAbs().maxCoeff(), 1e-12) << y.u.transpose();
+  EXPECT_NEAR(y.achieved(0), 1.0, 1e-12);
+  EXPECT_NEAR(y.achieved(2), 0.3, 1e-12);
+  EXPECT_EQ(y.saturated, 0b01101);
+  EXPECT_LT((crafted().topRows<3>() * y.u - Eigen::Vector3d(3.0, 1.2, 0.3)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 // The vehicle's own matrix with generous travel (32 rad fins, cavitator sin(1.5)): an unsaturated demand is met
@@ -172,20 +200,35 @@ TEST(PrioritizedAllocationProperties, UnsaturatedDemandIsMetExactlyWithMinimumNo
 
 // The flyable travel (cavitator 0.349 rad, fins 0.436 rad) against demands up to 2000 rad/s^2 and 50 m/s^2, most
 // of them saturating: every u inside travel; E u = diag(achieved) demand on every served row (each axis'
-// contribution is E^+_j d_j scaled by achieved_j, and E E^+ = I); the first axis served in full whenever its
-// contribution alone fits (checked here from E^+ computed by LU); fractions in [0, 1].
+// contribution is E^+_j d_j scaled by achieved_j, and E E^+ = I; a redistributed part moves its own row only);
+// the first axis served in full whenever its contribution alone fits (checked here from E^+ computed by LU);
+// fractions in [0, 1].
 TEST(PrioritizedAllocationProperties, SaturatedDemandsStayInTravelAndServeThePriorityFirst) {
   const E45 e = effectiveness_matrix(model::VehicleParams{});
   const std::array<double, 5> travel{0.349, 0.436, 0.436, 0.436, 0.436};
   const double limit[5] = {std::sin(0.349), 0.436, 0.436, 0.436, 0.436};
-  const PrioritizedAllocation<double> a(e, true, travel, kPitchFirst);
+  const PrioritizedAllocation<double> a(e, true, travel, kPitchFirst, true), plain(e, true, travel, kPitchFirst);
   const Eigen::Matrix<double, 5, 4> pinv = e.transpose() * (e * e.transpose()).inverse();
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> acc(-2000.0, 2000.0), heave(-50.0, 50.0);
-  int saturated_cases = 0, pitch_fits = 0;
+  int saturated_cases = 0, pitch_fits = 0, redistributed = 0;
   for (int n = 0; n < 500; ++n) {
     const V4 demand(acc(rng), acc(rng), acc(rng), heave(rng));
     const Allocation<double> r = a.allocate(demand);
+    // Redistribution never serves the first axis the plain allocation leaves short less than it does (the
+    // axes before it are served in full by both, with the same input).
+    const Allocation<double> p = plain.allocate(demand);
+    for (Axis ax : kPitchFirst) {
+      const auto j = static_cast<Eigen::Index>(ax);
+      if (p.achieved(j) == 1.0) {
+        EXPECT_NEAR(r.achieved(j), 1.0, 1e-12);
+        continue;
+      }
+      EXPECT_GE(r.achieved(j), p.achieved(j) - 1e-12) << "axis " << j;
+      if (r.achieved(j) > p.achieved(j) + 1e-6) ++redistributed;
+      break;
+    }
+    for (int i = 0; i < 5; ++i) ASSERT_LE(std::abs(p.u(i)), limit[i] * (1 + 1e-12)) << "plain, actuator " << i;
     for (int i = 0; i < 5; ++i) ASSERT_LE(std::abs(r.u(i)), limit[i] * (1 + 1e-12)) << "actuator " << i;
     for (int j = 0; j < 4; ++j) {
       ASSERT_GE(r.achieved(j), 0.0);
@@ -204,6 +247,7 @@ TEST(PrioritizedAllocationProperties, SaturatedDemandsStayInTravelAndServeThePri
   // The sample exercises both branches (counts from this seed: most demands saturate some axis).
   EXPECT_GT(saturated_cases, 250);
   EXPECT_GT(pitch_fits, 50);
+  EXPECT_GT(redistributed, 25) << "redistribution must really serve more in a good part of the sample";
 }
 
 }  // namespace

@@ -10,27 +10,15 @@
 #include <vector>
 
 #include "svfc/app/control_node.hpp"
-#include "svfc/hal/inprocess_bus.hpp"
+#include "crc8_reference.hpp"
+#include "node_rig.hpp"
 
 namespace svfc::app {
 namespace {
 
 namespace can = hal::can;
 
-/// CRC-8 SAE J1850 as a bit-serial shift register (poly x^8 + x^4 + x^3 + x^2 + 1 = 0x1D, init 0xFF, message
-/// bits MSB first, final XOR 0xFF): the textbook LFSR, written independently of hal/crc8.hpp.
-std::uint8_t crc8_bitwise(const std::vector<std::uint8_t>& bytes) {
-  unsigned reg = 0xFF;
-  for (std::uint8_t byte : bytes) {
-    for (int bit = 7; bit >= 0; --bit) {
-      const unsigned in = (static_cast<unsigned>(byte) >> bit) & 1U;
-      const unsigned feedback = ((reg >> 7) & 1U) ^ in;
-      reg = (reg << 1) & 0xFFU;
-      if (feedback != 0) reg ^= 0x1DU;
-    }
-  }
-  return static_cast<std::uint8_t>(reg ^ 0xFFU);
-}
+using test::crc8_bitwise;
 
 /// The frame's CRC per the protocol (E2E profile 1 style): data ID low byte, high byte, then bytes 1..len-1.
 std::uint8_t frame_crc_bitwise(std::uint32_t id, const std::vector<std::uint8_t>& bytes_from_1) {
@@ -48,37 +36,7 @@ TEST(Crc8Bitwise, TheTestsOwnCrcHasThePublishedCheckValue) {
   EXPECT_EQ(crc8_bitwise({0xFF, 0xFF, 0xFF, 0xFF}), 0x74);
 }
 
-struct Rig {
-  hal::InProcessMedium medium;
-  hal::InProcessBus* fw = medium.attach();
-  hal::InProcessBus* sim = medium.attach();
-  std::uint8_t ctr = 0;
-
-  void send_sample(double phi, double theta = 0.0) {
-    hal::CanFrame f;
-    ASSERT_EQ(can::encode(can::SensorAttitude{phi, theta, ctr, false}, ctr, f), Status::ok);
-    ASSERT_EQ(sim->send(f), Status::ok);
-    ASSERT_EQ(can::encode(can::SensorRates{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
-    ASSERT_EQ(sim->send(f), Status::ok);
-    ASSERT_EQ(can::encode(can::SensorPsiVelocity{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
-    ASSERT_EQ(sim->send(f), Status::ok);
-    ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
-  }
-  std::uint8_t fb_ctr[5]{};
-  /// A position report of actuator i (its own alive counter, +1 per report unless `counter` is given).
-  void send_feedback(std::uint8_t i, double deflection_rad, bool timed_out = false, int counter = -1) {
-    hal::CanFrame f;
-    const std::uint8_t c = counter < 0 ? fb_ctr[i] : static_cast<std::uint8_t>(counter);
-    ASSERT_EQ(can::encode(can::ActuatorFeedback{i, deflection_rad, false, timed_out}, c, f), Status::ok);
-    ASSERT_EQ(sim->send(f), Status::ok);
-    if (counter < 0) fb_ctr[i] = static_cast<std::uint8_t>((fb_ctr[i] + 1) & 0x0F);
-  }
-  std::vector<hal::CanFrame> drain() {
-    std::vector<hal::CanFrame> out;
-    for (hal::CanFrame f; sim->receive(f) == Status::ok;) out.push_back(f);
-    return out;
-  }
-};
+using Rig = test::NodeRig;
 
 /// No event after the first (the held command must be kept alive by keepalives alone).
 core::ControllerConfig quiet_trigger() {

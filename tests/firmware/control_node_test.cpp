@@ -9,44 +9,29 @@
 #include <vector>
 
 #include "svfc/app/control_node.hpp"
-#include "svfc/hal/inprocess_bus.hpp"
+#include "node_rig.hpp"
 
 namespace svfc::app {
 namespace {
 
 namespace can = hal::can;
 
-struct Rig {
-  hal::InProcessMedium medium;
-  hal::InProcessBus* fw = medium.attach();
-  hal::InProcessBus* sim = medium.attach();
-  std::uint8_t ctr = 0;
-
-  void send_sample(double phi, double theta = 0.0) {
-    hal::CanFrame f;
-    ASSERT_EQ(can::encode(can::SensorAttitude{phi, theta, ctr, false}, ctr, f), Status::ok);
-    ASSERT_EQ(sim->send(f), Status::ok);
-    ASSERT_EQ(can::encode(can::SensorRates{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
-    ASSERT_EQ(sim->send(f), Status::ok);
-    ASSERT_EQ(can::encode(can::SensorPsiVelocity{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
-    ASSERT_EQ(sim->send(f), Status::ok);
-    ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
-  }
-  struct Seen {
-    int commands = 0, keepalives = 0, status = 0;
-  };
-  Seen drain() {
-    Seen s;
-    for (hal::CanFrame f; sim->receive(f) == Status::ok;) {
-      can::ActuatorCommand c;
-      std::uint8_t k = 0;
-      if (can::decode(f, c, k) == Status::ok) (c.keepalive ? s.keepalives : s.commands)++;
-      can::FirmwareStatus st;
-      if (can::decode(f, st, k) == Status::ok) ++s.status;
-    }
-    return s;
-  }
+struct Seen {
+  int commands = 0, keepalives = 0, status = 0;
 };
+/// The firmware's frames since the last call, counted by kind.
+Seen drain_counted(test::NodeRig& rig) {
+  Seen s;
+  for (const hal::CanFrame& f : rig.drain()) {
+    can::ActuatorCommand c;
+    std::uint8_t k = 0;
+    if (can::decode(f, c, k) == Status::ok) (c.keepalive ? s.keepalives : s.commands)++;
+    can::FirmwareStatus st;
+    if (can::decode(f, st, k) == Status::ok) ++s.status;
+  }
+  return s;
+}
+using Rig = test::NodeRig;
 
 TEST(ControlNode, SendsOnEventsKeepaliveOnSilenceAndStatus) {
   Rig rig;
@@ -64,7 +49,7 @@ TEST(ControlNode, SendsOnEventsKeepaliveOnSilenceAndStatus) {
     node.stamp_sample(k);
     const StepOutcome out = node.step(k);
     EXPECT_EQ(out.status, Status::ok);
-    const Rig::Seen s = rig.drain();
+    const Seen s = drain_counted(rig);
     commands += s.commands;
     keepalives += s.keepalives;
     status += s.status;

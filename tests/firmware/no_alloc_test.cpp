@@ -4,47 +4,15 @@
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
-#include <new>
+
+#include "counting_allocator.hpp"
 
 #include "svfc/core/controller.hpp"
 #include "svsim/plant/plant.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_armed{false};
-void note() {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-extern "C" void* malloc(std::size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t a, std::size_t b) {
-  note();
-  return __libc_calloc(a, b);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void* operator new(std::size_t n) {
-  note();
-  void* p = __libc_malloc(n ? n : 1);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using svfc::test::g_allocations;
+using svfc::test::g_armed;
 
 namespace {
 
@@ -59,7 +27,7 @@ template <typename T> void run_closed_loop_without_allocation() {
   long sends = 0;
   // The counter works: an allocation while armed is seen.
   g_armed = true;
-  void* probe = std::malloc(16);
+  void* volatile probe = std::malloc(16);  // volatile: the compiler may not elide the pair
   g_armed = false;
   std::free(probe);
   ASSERT_EQ(g_allocations.exchange(0), 1) << "the allocation counter does not see malloc";

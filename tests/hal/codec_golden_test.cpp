@@ -7,24 +7,14 @@
 
 #include <vector>
 
+#include "crc8_reference.hpp"
 #include "svfc/hal/can/protocol.hpp"
 #include "svfc/hal/inprocess_bus.hpp"
 
 namespace svfc::hal::can {
 namespace {
 
-/// CRC-8 SAE J1850, bit-serial (poly 0x1D, init 0xFF, MSB first, final XOR 0xFF), independent of crc8.hpp.
-std::uint8_t crc8_bitwise(const std::vector<std::uint8_t>& bytes) {
-  unsigned reg = 0xFF;
-  for (std::uint8_t byte : bytes) {
-    for (unsigned bit = 8; bit-- > 0;) {
-      const unsigned feedback = ((reg >> 7) & 1U) ^ ((static_cast<unsigned>(byte) >> bit) & 1U);
-      reg = (reg << 1) & 0xFFU;
-      if (feedback != 0) reg ^= 0x1DU;
-    }
-  }
-  return static_cast<std::uint8_t>(reg ^ 0xFFU);
-}
+using test::crc8_bitwise;
 
 /// Check a frame against its hand-written bytes 1..n; byte 0 must be the CRC over the data ID and those bytes,
 /// and equal `crc_by_hand` (the same register evaluated in a separate script, written next to each case).

@@ -131,7 +131,7 @@ TEST(Flight, ThePapersGainsWithLimitsConfiguredStillNeverCommandOutsideThem) {
 TEST(Flight, TheObserverSeesTheAppliedControlNotTheDemand) {
   // roll-step-dist, flyable, servo. With the servo's 20 ms lag the applied acceleration trails the demanded
   // eta; an observer fed with eta books the difference as disturbance. Measured observer RMS error after
-  // 1 s (roll): 0.0081 (observer.input = applied) against 0.2148 (eta), 26x; the bound asks for 3x.
+  // 1 s (roll): 0.0081 (observer.input = applied) against 0.2150 (eta), 26x; the bound asks for 3x.
   const Scenario& sc = find_scenario("roll-step-dist");
   const RunSummary applied = run_closed_loop(flyable(sc), sc, {});
   const RunSummary eta = run_closed_loop(flyable(sc, {{"observer.input", "eta"}}), sc, {});
@@ -140,16 +140,39 @@ TEST(Flight, TheObserverSeesTheAppliedControlNotTheDemand) {
 }
 
 TEST(Flight, UnderSaturationTheAppliedInputKeepsTheLoopWhereTheDemandWindsUp) {
-  // Fins limited to 0.1 rad (plant and firmware): the roll step saturates fins 2 and 4 (measured at travel on
-  // 72 % and 68 % of the steps). Fed with the demand, the observer winds up and the vehicle is lost (measured: diverges
-  // at 7.96 s); fed with the applied control it stays bounded for the 10 s.
+  // Fins limited to 0.1 rad (plant and firmware), heave served before roll without redistribution (the
+  // allocation under which roll saturates; the profile serves roll first, see the next test): the roll step
+  // saturates fins 2 and 4 (measured at travel on 73 % and 66 % of the steps). Fed with the demand, the
+  // observer winds up and the vehicle is lost (measured: diverges at 7.92 s); fed with the applied control it
+  // stays bounded for the 10 s.
   const Scenario& sc = find_scenario("roll-step-dist");
-  const Settings tight = {{"actuator.fin.travel_rad", "0.1"}, {"limits.travel_rad", "0.349,0.1,0.1,0.1,0.1"}};
+  const Settings tight = {{"actuator.fin.travel_rad", "0.1"},
+                          {"limits.travel_rad", "0.349,0.1,0.1,0.1,0.1"},
+                          {"allocation.priority", "pitch,heave,roll,yaw"},
+                          {"allocation.redistribute", "off"}};
   const RunSummary s = run_closed_loop(flyable(sc, tight), sc, {});
   EXPECT_GT(s.time_at_travel.maxCoeff(), 0.1) << "the case must really saturate";
   Settings wind = tight;
   wind.emplace_back("observer.input", "eta");
   EXPECT_THROW((void)run_closed_loop(flyable(sc, wind), sc, {}), DivergenceError);
+}
+
+TEST(Flight, RollBeforeHeaveWithRedistributionHoldsRollUnderHeavySaturation) {
+  // The same fins cut to 0.1 rad with the profile's allocation (pitch, roll, heave, yaw, redistributed).
+  // Measured RMS error after 1 s, roll / pitch: 0.0115 / 0.3483 deg (fins 2 and 4 at travel 91 % and 88 % of
+  // the steps); without redistribution 0.0137 / 0.3890; heave before roll without redistribution
+  // 68.4 / 20.7 deg; heave before roll with it, diverges. The bounds: roll under 0.05 deg, and at least as good
+  // as without redistribution.
+  const Scenario& sc = find_scenario("roll-step-dist");
+  const Settings tight = {{"actuator.fin.travel_rad", "0.1"}, {"limits.travel_rad", "0.349,0.1,0.1,0.1,0.1"}};
+  Settings plain = tight;
+  plain.emplace_back("allocation.redistribute", "off");
+  const RunSummary s = run_closed_loop(flyable(sc, tight), sc, {});
+  const RunSummary p = run_closed_loop(flyable(sc, plain), sc, {});
+  EXPECT_GT(s.time_at_travel.maxCoeff(), 0.5) << "the case must really saturate";
+  EXPECT_LT(s.rms_error_after_1s(0), 0.05 / 57.2958);
+  EXPECT_LE(s.rms_error_after_1s(0), p.rms_error_after_1s(0));
+  EXPECT_LE(s.rms_error_after_1s(1), p.rms_error_after_1s(1));
 }
 
 TEST(Flight, ASmallFastYawStepFliesWithTheProfilesAccelerationBound) {

@@ -309,6 +309,9 @@ Registry<C> build_firmware_registry() {
       "allocation.mode", "exact: the paper's u = B^+ H^-1 eta; constrained: prioritized, inside travel",
       SVFC_REF(controller.allocation),
       {{"exact", AllocationMode::exact}, {"constrained", AllocationMode::constrained}}));
+  r.add(flag_key<C>("allocation.redistribute",
+                    "constrained allocation: re-allocate an axis' unmet part over the actuators not at travel",
+                    SVFC_REF(controller.redistribute)));
   r.add({"allocation.priority", "order the constrained allocation serves the axes in (roll,pitch,yaw,heave)",
          [](C& c, std::string_view v) {
            static const std::pair<const char*, AllocAxis> kNames[] = {{"roll", AllocAxis::roll},

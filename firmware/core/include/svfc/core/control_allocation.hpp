@@ -7,12 +7,18 @@
 //                     the (unweighted) minimum-norm inverse of the 3- or 4-row matrix (roll, pitch, yaw,
 //                     heave), served axis by axis in a configurable priority: each axis' contribution B^+_j v_j is
 //                     added whole if the running sum stays inside travel, or scaled by the largest factor in
-//                     [0, 1] that keeps it inside (closed form, per actuator). So when the demand cannot be
-//                     met, the first axes are served in full, the next ones as far as the remaining travel
-//                     allows, and the result never leaves travel. Unlike PX4's sequential desaturation it does
-//                     not redistribute an axis' unmet part onto other actuators (no null-space search). Cost: 4 axes x
-//                     5 actuators, no iteration, no allocation; the pseudo-inverse is computed once at construction
-//                     (double).
+//                     [0, 1] that keeps it inside (closed form, per actuator). With redistribution
+//                     (allocation.redistribute), an axis' unmet part is then re-allocated over the actuators not yet at travel:
+//                     the saturated columns are frozen (zeroed), the minimum-norm right inverse of the matrix
+//                     that remains gives a direction that moves this axis only (every other row, the served
+//                     axes' included, is unchanged), scaled again to stay inside travel; repeated while
+//                     actuators saturate and the remaining columns still span every row (at most
+//                     kMaxRedistributions times per axis). So when the demand cannot be met, the first axes are
+//                     served in full, the next ones as far as the remaining travel allows, and the result never
+//                     leaves travel. Like PX4's sequential desaturation in intent, not in method (no iteration
+//                     over the whole demand, no null-space search beyond the frozen columns). Cost: 4 axes x 5
+//                     actuators without saturation, no allocation; the full pseudo-inverse is computed once at
+//                     construction (double); each redistribution computes one more (O(rows^2 x 5), double).
 // Inputs are the "effective" inputs of the linear model: v_0 = sin(delta_c) for the cavitator (its force is
 // C1 sin(delta_c)), v_i = delta_fi for the fins, so the cavitator's travel limit is sin(travel_c).
 #pragma once
@@ -106,11 +112,16 @@ inline Eigen::Matrix<double, 5, 4> right_inverse(const Eigen::Matrix<double, 4, 
 
 template <typename T> class PrioritizedAllocation {
  public:
+  /// Redistribution passes per axis at most (each one freezes at least one more actuator).
+  static constexpr int kMaxRedistributions = 3;
+
   /// `with_heave`: serve the heave row (4 rows); otherwise roll, pitch and yaw only. `travel_rad` per actuator
-  /// (the cavitator's is converted to sin(travel)); `priority` lists the axes in the order they are served.
+  /// (the cavitator's is converted to sin(travel)); `priority` lists the axes in the order they are served;
+  /// `redistribute`: re-allocate an axis' unmet part over the actuators not at travel.
   PrioritizedAllocation(const Eigen::Matrix<double, 4, 5>& effectiveness, bool with_heave,
-                        const std::array<double, 5>& travel_rad, const std::array<Axis, 4>& priority) noexcept
-      : priority_(priority), rows_(with_heave ? 4 : 3) {
+                        const std::array<double, 5>& travel_rad, const std::array<Axis, 4>& priority,
+                        bool redistribute = false) noexcept
+      : priority_(priority), rows_(with_heave ? 4 : 3), redistribute_(redistribute), e_(effectiveness) {
     inverse_ = right_inverse(effectiveness, rows_, full_rank_).cast<T>();
     for (std::size_t i = 0; i < 5; ++i) {
       const double t = travel_rad[i];
@@ -128,26 +139,58 @@ template <typename T> class PrioritizedAllocation {
     for (Axis axis : priority_) {
       const auto j = static_cast<Eigen::Index>(axis);
       if (j >= rows_) continue;  // the heave axis of a 3-row allocator
-      const Vec5<T> d = inverse_.col(j) * demand(j);
-      T s = T(1);
-      for (Eigen::Index i = 0; i < 5; ++i) {
-        const T target = a.u(i) + d(i);
-        if (target > limit_(i) && d(i) > T(0)) s = std::min(s, std::max(T(0), (limit_(i) - a.u(i)) / d(i)));
-        if (target < -limit_(i) && d(i) < T(0)) s = std::min(s, std::max(T(0), (-limit_(i) - a.u(i)) / d(i)));
-      }
-      a.u += s * d;
+      const T s = add_scaled(inverse_.col(j) * demand(j), a.u);
       a.achieved(j) = s;
+      if (redistribute_ && s < T(1) && demand(j) != T(0)) redistribute(j, demand(j), a);
     }
     for (Eigen::Index i = 0; i < 5; ++i) {
-      using std::abs;
-      if (abs(a.u(i)) >= limit_(i) * T(0.9999)) a.saturated = static_cast<std::uint8_t>(a.saturated | (1U << i));
+      if (at_travel(a.u, i)) a.saturated = static_cast<std::uint8_t>(a.saturated | (1U << i));
     }
     return a;
   }
 
  private:
+  [[nodiscard]] bool at_travel(const Vec5<T>& u, Eigen::Index i) const noexcept {
+    using std::abs;
+    return abs(u(i)) >= limit_(i) * T(0.9999);
+  }
+
+  /// u += s d with the largest s in [0, 1] that keeps every actuator inside travel (one that is already beyond
+  /// is not pushed further). Returns s. O(5).
+  T add_scaled(const Vec5<T>& d, Vec5<T>& u) const noexcept {
+    T s = T(1);
+    for (Eigen::Index i = 0; i < 5; ++i) {
+      const T target = u(i) + d(i);
+      if (target > limit_(i) && d(i) > T(0)) s = std::min(s, std::max(T(0), (limit_(i) - u(i)) / d(i)));
+      if (target < -limit_(i) && d(i) < T(0)) s = std::min(s, std::max(T(0), (-limit_(i) - u(i)) / d(i)));
+    }
+    u += s * d;
+    return s;
+  }
+
+  /// Serve what is left of axis j's demand with the actuators not at travel, moving no other row.
+  void redistribute(Eigen::Index j, T demand_j, Allocation<T>& a) const noexcept {
+    T unmet = T(1) - a.achieved(j);  // fraction of demand_j still to serve
+    for (int pass = 0; pass < kMaxRedistributions && unmet > T(0); ++pass) {
+      Eigen::Matrix<double, 4, 5> free = e_;
+      for (Eigen::Index i = 0; i < 5; ++i) {
+        if (at_travel(a.u, i)) free.col(i).setZero();
+      }
+      bool spans = false;
+      const Eigen::Matrix<double, 5, 4> inv = right_inverse(free, rows_, spans);
+      if (!spans) return;  // the free actuators cannot move this axis alone
+      const Vec5<T> d = inv.col(j).cast<T>() * (unmet * demand_j);
+      const T s = add_scaled(d, a.u);
+      unmet *= T(1) - s;
+      a.achieved(j) = T(1) - unmet;
+      if (s <= T(0)) return;  // nothing moved: no new actuator reached travel either
+    }
+  }
+
   std::array<Axis, 4> priority_;
   int rows_;
+  bool redistribute_;
+  Eigen::Matrix<double, 4, 5> e_;
   bool full_rank_ = false;
   Eigen::Matrix<T, 5, 4> inverse_;
   Vec5<T> limit_;

@@ -108,6 +108,9 @@ struct ControllerConfig {
   // Flight with real actuators (the paper's defaults leave all of it off; docs/flight.md).
   AllocationMode allocation = AllocationMode::exact;
   std::array<AllocAxis, 4> priority{AllocAxis::pitch, AllocAxis::heave, AllocAxis::roll, AllocAxis::yaw};
+  /// Constrained allocation: re-allocate an axis' unmet part over the actuators not at travel (docs/flight.md
+  /// 3.2; the flyable profile turns it on).
+  bool redistribute = false;
   ActuatorLimits limits{};
   double lag_target_s = 0.0;  ///< Lag compensation u_c = u_hat + (lag / lag_target)(u_d - u_hat); 0: off.
   bool slew_guard = true;     ///< Constrained: |u_c - u_hat| <= slew x lag (the servo stays out of its slew limit).
