@@ -33,7 +33,8 @@ if [ "$hil" -eq 0 ]; then
   hil_note="hil tests not run (--no-hil)"
 elif bash scripts/vcan-vm.sh --check; then
   echo "=== coverage: host-in-the-loop tests over vcan"
-  # The Debug build under emulation is slow: about 10 minutes for the 7 tests on a busy host.
+  # The Debug build under emulation is slow: about 6 minutes for the hil tests on a busy host (the realtime
+  # one is left out: see the coverage-hil preset).
   bash scripts/vcan-vm.sh --timeout 3600 -- ctest --preset coverage-hil
 else
   hil_note="hil tests not run (scripts/vcan-vm.sh cannot run here: see above)"
