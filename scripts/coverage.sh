@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
-# Line and branch coverage of firmware/ and hal/ (GCC --coverage, Debug, no sanitizers: preset coverage).
+# Line and branch coverage of firmware/ and hal/ (GCC --coverage -fprofile-update=atomic, Debug, no
+# sanitizers: preset coverage; atomic counters because svsim sweep runs threads, and racing counter updates
+# once gave gcov a negative branch count that gcovr refuses).
 # Builds the preset, runs its unit and closed-loop tests (workflow preset coverage), then the hil tests
 # inside scripts/vcan-vm.sh when it can run here (test preset coverage-hil; --no-hil skips them), and
 # reports with gcovr: a table per folder on stdout, gcovr's totals, and
