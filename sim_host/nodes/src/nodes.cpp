@@ -149,8 +149,8 @@ std::size_t ActuatorNodes::feedback(long k, long period_steps, const Vec5& posit
   if (period_steps <= 0 || k % period_steps != 0) return 0;
   std::size_t n = 0;
   for (std::uint8_t i = 0; i < 5; ++i) {
-    if (((silent >> i) & 1U) != 0) continue;
-    const can::ActuatorFeedback fb{i, position_rad(i), ((at_travel >> i) & 1U) != 0, !live_[i]};
+    if (((static_cast<unsigned>(silent) >> i) & 1U) != 0U) continue;
+    const can::ActuatorFeedback fb{i, position_rad(i), ((static_cast<unsigned>(at_travel) >> i) & 1U) != 0U, !live_[i]};
     if (can::encode(fb, fb_ctr_[i], out[n]) != svfc::Status::ok) continue;  // not finite: the plant stops first
     fb_ctr_[i] = static_cast<std::uint8_t>((fb_ctr_[i] + 1U) & 0x0FU);
     ++n;
