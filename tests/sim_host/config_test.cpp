@@ -59,6 +59,8 @@ TEST(Config, BadKeysAndValuesNameTheKeyAndTheReason) {
   EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p", "1,2"); }),
             "key 'controller.p': expected one or three comma-separated numbers, got '1,2'");
   EXPECT_EQ(error_of([&] { apply_assignment(c, "novalue"); }), "'novalue': expected KEY=VALUE");
+  // A key of blanks (a TOML quoted key ' ') is named as written (found by fuzz_config_toml).
+  EXPECT_EQ(error_of([&] { apply_setting(c, " ", "2"); }), "key ' ': unknown key (svsim keys lists them all)");
   EXPECT_EQ(c.firmware.controller.vehicle.mass_kg, 22.0) << "a rejected value must leave the configuration unchanged";
 }
 

@@ -79,7 +79,8 @@ template <typename C> class Registry {
                                            const std::string& unknown = "unknown key") const {
     const std::string name = trim(key);
     const Key<C>* k = find(name);
-    if (k == nullptr) return Error{name, unknown, {}};
+    // A blank key (a TOML quoted key of spaces) is named as written, so that the error still names it.
+    if (k == nullptr) return Error{name.empty() ? std::string(key) : name, unknown, {}};
     std::string why = k->set(c, value);
     if (!why.empty()) return Error{name, std::move(why), {}};
     return std::nullopt;
