@@ -50,6 +50,7 @@ case "$pin" in *[!0-9,-]*) echo "vcan-vm: --pin wants a CPU list such as 0 or 0-
 have_host_vcan() {
   [ -d /sys/class/net/vcan0 ] && return 0
   if [ "$(id -u)" -eq 0 ] && { modprobe vcan 2>/dev/null || true; ip link add dev vcan0 type vcan 2>/dev/null; }; then
+    ip link set vcan0 mtu 72 2>/dev/null || true
     ip link set up vcan0 && return 0
   fi
   return 1

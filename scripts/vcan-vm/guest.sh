@@ -7,7 +7,8 @@
 ctl=/run/vcan-vm
 export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/root TMPDIR=/tmp
 . "$ctl/env"
-if ! { ip link add dev vcan0 type vcan && ip link set up vcan0; }; then
+# The CAN FD MTU (72, vcan's default; set so that --can-fd never depends on it): classic frames pass too.
+if ! { ip link add dev vcan0 type vcan && ip link set vcan0 mtu 72 && ip link set up vcan0; }; then
   echo "vcan-vm guest: cannot create vcan0"
   echo 90 > "$ctl/status"
   exit 0

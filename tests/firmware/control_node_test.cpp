@@ -350,5 +350,65 @@ TEST(ControlNodeDeadband, FailsafeAndRecoveryAddressAllFive) {
   EXPECT_EQ(node.mode(), Mode::normal);
 }
 
+TEST(ControlNodeFd, OneFdFrameIsACompleteSampleWithTheClassicFramesValues) {
+  // Two nodes, one fed the three classic frames of each sample, the other the same samples as one
+  // SENS_SAMPLE_FD frame: the FD frame carries the same fields at the same resolution, so the two controllers
+  // see the same measurements and must put the same frames on the bus, step for step.
+  Rig classic, fd;
+  const core::ControllerConfig cfg = every_step_events();
+  ControlNode<double> a(cfg, NodeConfig{}, *classic.fw);
+  ControlNode<double> b(cfg, NodeConfig{}, *fd.fw);
+  std::size_t frames = 0;
+  for (std::uint64_t k = 0; k < 60; ++k) {
+    const double phi = 0.05 * std::sin(0.1 * static_cast<double>(k)) + 1.234567e-3;
+    classic.send_sample(phi, -0.5 * phi);
+    fd.send_sample_fd(phi, -0.5 * phi);
+    ASSERT_TRUE(a.poll_bus()) << k;
+    ASSERT_TRUE(b.poll_bus()) << "one FD frame completes the sample, k = " << k;
+    a.stamp_sample(k);
+    b.stamp_sample(k);
+    EXPECT_EQ(a.step(k).status, Status::ok);
+    EXPECT_EQ(b.step(k).status, Status::ok);
+    const std::vector<hal::CanFrame> fa = classic.drain(), fb = fd.drain();
+    ASSERT_EQ(fa.size(), fb.size()) << k;
+    for (std::size_t i = 0; i < fa.size(); ++i) {
+      EXPECT_EQ(fa[i].id, fb[i].id) << k;
+      EXPECT_EQ(fa[i].data, fb[i].data) << k;
+      EXPECT_FALSE(fb[i].fd) << "the commands and status stay classic frames";
+    }
+    frames += fa.size();
+  }
+  EXPECT_GE(frames, 5u * 60u) << "an event every step: every actuator's command moved";
+  EXPECT_EQ(b.counters().samples, 60u);
+  EXPECT_EQ(b.counters().rejects.total(), 0u);
+
+  // Rejections on the FD path, each counted under its reason, none a sample: a repeat of the last frame
+  // (its counter did not advance), a corrupted CRC, and a classic sensor frame sent in FD format.
+  hal::CanFrame f;
+  const can::SensorSampleFd m{{0.1, 0.0, 0, false}, {}, {}};
+  ASSERT_EQ(can::encode(m, static_cast<std::uint8_t>(fd.ctr - 1), f), Status::ok);
+  ASSERT_EQ(fd.sim->send(f), Status::ok);
+  ASSERT_EQ(can::encode(m, fd.ctr, f), Status::ok);
+  f.data[5] ^= 0x01;
+  ASSERT_EQ(fd.sim->send(f), Status::ok);
+  ASSERT_EQ(can::encode(can::SensorAttitude{0.1, 0.0, 0, false}, fd.ctr, f), Status::ok);
+  f.fd = true;
+  ASSERT_EQ(fd.sim->send(f), Status::ok);
+  // An FD sample with an angle beyond pi (a broken AHRS): out_of_range.
+  const can::SensorSampleFd wild{{0.1, 0.0, 0, false}, {}, {3.5, 0.0, 0.0, false}};
+  ASSERT_EQ(can::encode(wild, fd.ctr, f), Status::ok);
+  ASSERT_EQ(fd.sim->send(f), Status::ok);
+  EXPECT_FALSE(b.poll_bus());
+  const RejectCounts& r = b.counters().rejects;
+  EXPECT_EQ(r.of(Status::bad_counter), 1u);
+  EXPECT_EQ(r.of(Status::bad_crc), 1u);
+  EXPECT_EQ(r.of(Status::bad_format), 1u);
+  EXPECT_EQ(r.of(Status::out_of_range), 1u);
+  EXPECT_EQ(r.total(), 4u);
+  EXPECT_EQ(b.counters().samples, 60u);
+  fd.send_sample_fd(0.01);
+  EXPECT_TRUE(b.poll_bus()) << "the next genuine sample still goes through";
+}
+
 }  // namespace
 }  // namespace svfc::app

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Fuzz target: the CAN protocol codec (hal/can). The input is a sequence of operations:
 //   decode    an arbitrary frame (any ID, flags, length 0-255, payload, optionally a correct CRC) through all
-//             five decoders. Each status must be the one protocol.hpp documents, in its documented order
-//             (bad_format, unknown_id, bad_length, bad_crc, reserved_bits, value_not_available, out_of_range),
-//             with the CRC computed independently here (bitwise CRC-8 SAE J1850); a failed decode leaves the
-//             message and the counter untouched; at most one decoder accepts a frame; an accepted frame holds
-//             exactly the scaled raw values, and encoding them again gives the same frame back.
+//             seven decoders (the FD sample's requires the CAN FD format, every other one the classic). Each status
+//             must be the one protocol.hpp documents, in its documented order (bad_format, unknown_id, bad_length,
+//             bad_crc, reserved_bits, value_not_available, out_of_range), with the CRC computed independently here
+//             (bitwise CRC-8 SAE J1850); a failed decode leaves the message and the counter untouched; at most one
+//             decoder accepts a frame; an accepted frame holds exactly the scaled raw values, and encoding them again
+//             gives the same frame back.
 //   encode    any message (values anywhere: NaN, infinities, huge, at the rounding edges; any index, counter
 //             and status byte): the status is the documented one, a failed encode writes nothing, and
 //             decode(encode(x)) is x's quantised value (round to nearest LSB; sensors saturate at +-32767
@@ -84,6 +85,11 @@ constexpr RefField kRefDeflection{16, 24, 1e-5};
 constexpr RefField kRefAttitude[2] = {{16, 20, 1e-5}, {36, 20, 1e-5}};  // phi, theta; sample_seq at 56, 8 bits
 constexpr RefField kRefRates[3] = {{16, 16, 1e-3}, {32, 16, 1e-3}, {48, 16, 1e-3}};
 constexpr RefField kRefPsiVelocity[3] = {{16, 20, 1e-5}, {36, 14, 1e-2}, {50, 14, 1e-2}};  // psi, v, w
+/// SENS_SAMPLE_FD (CAN FD, 20 bytes): phi theta psi p q r v w back to back from bit 16; sequence at bit 152.
+constexpr RefField kRefSampleFd[8] = {{16, 20, 1e-5}, {36, 20, 1e-5},  {56, 20, 1e-5},  {76, 16, 1e-3},
+                                      {92, 16, 1e-3}, {108, 16, 1e-3}, {124, 14, 1e-2}, {138, 14, 1e-2}};
+constexpr std::uint32_t kRefSampleFdId = 0x113;
+constexpr std::uint8_t kRefSampleFdLen = 20;
 
 /// The field's raw value, bit by bit, sign-extended.
 std::int64_t field_at(const CanFrame& f, const RefField& d) {
@@ -249,6 +255,48 @@ void decode_all(const CanFrame& f) {
       },
       "psi/velocity");
 
+  {  // The sample in one CAN FD frame: the FD format is required (BRS and ESI are the sender's business).
+    const can::SensorSampleFd sentinel{{1.5, -2.5, 77, true}, {1.5, -2.5, 3.0, true}, {1.5, -2.5, 3.0, true}};
+    can::SensorSampleFd m = sentinel;
+    std::uint8_t ctr = kSentinelCounter;
+    const Status s = can::decode(f, m, ctr);
+    Status e = Status::ok;
+    if (f.error || f.extended || f.rtr || !f.fd) e = Status::bad_format;
+    else if (f.id != kRefSampleFdId) e = Status::unknown_id;
+    else if (f.len != kRefSampleFdLen) e = Status::bad_length;
+    else if (f.data[0] != reference_crc(f)) e = Status::bad_crc;
+    else if (((static_cast<unsigned>(f.data[1]) >> 4U) & ~1U) != 0U) e = Status::reserved_bits;
+    for (const RefField& d : kRefSampleFd) {
+      if (e == Status::ok && field_at(f, d) == not_available(d)) e = Status::value_not_available;
+    }
+    FUZZ_CHECK(s == e, "FD sample decode: " + got(s, e) + " for " + what);
+    const double got_v[8] = {m.attitude.phi_rad, m.attitude.theta_rad, m.velocity.psi_rad, m.rates.p_rad_s,
+                             m.rates.q_rad_s,    m.rates.r_rad_s,      m.velocity.v_m_s,   m.velocity.w_m_s};
+    if (s != Status::ok) {
+      const double was[8] = {1.5, -2.5, 1.5, 1.5, -2.5, 3.0, -2.5, 3.0};
+      bool untouched = ctr == kSentinelCounter && m.attitude.sample_seq == 77 && m.attitude.saturated &&
+                       m.rates.saturated && m.velocity.saturated;
+      for (std::size_t i = 0; i < 8; ++i) untouched = untouched && got_v[i] == was[i];
+      FUZZ_CHECK(untouched, "a failed FD sample decode wrote its output: " + what);
+    } else {
+      ++accepted;
+      for (std::size_t i = 0; i < 8; ++i) {
+        FUZZ_CHECK(got_v[i] == static_cast<double>(field_at(f, kRefSampleFd[i])) * kRefSampleFd[i].lsb,
+                   "FD sample field " + std::to_string(i) + ": " + what);
+      }
+      const bool sat = flag_of(f);
+      FUZZ_CHECK(m.attitude.saturated == sat && m.rates.saturated == sat && m.velocity.saturated == sat &&
+                     ctr == counter_of(f) && m.attitude.sample_seq == f.data[19],
+                 "FD sample flags, counter or sequence: " + what);
+      CanFrame again;
+      FUZZ_CHECK(can::encode(m, ctr, again) == Status::ok, "FD sample encode");
+      FUZZ_CHECK(again.id == f.id && again.len == f.len && again.fd && again.brs && !again.esi &&
+                     same_bytes(f, again, 2, kRefSampleFdLen) && counter_of(again) == counter_of(f),
+                 "re-encoding an accepted FD sample changes it: " + what + " -> " + describe(again));
+      if (!sat && f.brs && !f.esi) FUZZ_CHECK(same_frame(f, again), "FD sample re-encoded: " + what);
+    }
+  }
+
   {  // Firmware status.
     const can::FirmwareStatus sentinel{Status::io_error, 0xEE, 0xBEEF, 0xCAFE};
     can::FirmwareStatus m = sentinel;
@@ -309,7 +357,7 @@ double quantised(double v, const RefField& d, bool clamp, bool& saturated) {
 }
 
 void round_trip(svfc::fuzz::Input& in) {
-  const std::uint8_t which = static_cast<std::uint8_t>(in.u8() % 5U);
+  const std::uint8_t which = static_cast<std::uint8_t>(in.u8() % 6U);
   const std::uint8_t counter = in.u8();
   CanFrame f = poisoned();
   switch (which) {
@@ -388,6 +436,41 @@ void round_trip(svfc::fuzz::Input& in) {
       for (std::size_t i = 0; i < n; ++i) {
         FUZZ_CHECK(d[i] == r[i] * fields[i].lsb, "decode(encode(x)) is not x quantised: x = " + std::to_string(v[i]));
       }
+      return;
+    }
+    case 5: {  // SENS_SAMPLE_FD: eight values anywhere, a sequence; a CAN FD frame with BRS.
+      double v[8];
+      for (std::size_t i = 0; i < 8; ++i) v[i] = in.value(kRefSampleFd[i].lsb);
+      const auto seq = static_cast<std::uint8_t>(in.u16() & 0xFFU);
+      const can::SensorSampleFd m{
+          {v[0], v[1], seq, in.flag()}, {v[3], v[4], v[5], in.flag()}, {v[2], v[6], v[7], in.flag()}};
+      const Status s = can::encode(m, counter, f);
+      bool finite = true;
+      for (double x : v) finite = finite && std::isfinite(x);
+      const Status e = finite ? Status::ok : Status::invalid_argument;
+      FUZZ_CHECK(s == e, "FD sample encode: " + got(s, e));
+      if (s != Status::ok) {
+        FUZZ_CHECK(is_poisoned(f), "a failed encode wrote the frame");
+        return;
+      }
+      bool sat = false;
+      double r[8];
+      for (std::size_t i = 0; i < 8; ++i) r[i] = quantised(v[i], kRefSampleFd[i], true, sat);
+      FUZZ_CHECK(svfc::hal::is_well_formed(f) && f.fd && f.brs && !f.esi && !f.extended && !f.rtr && !f.error &&
+                     f.id == kRefSampleFdId && f.len == kRefSampleFdLen && f.data[0] == reference_crc(f) &&
+                     counter_of(f) == (counter & 0x0FU) && flag_of(f) == sat &&
+                     (static_cast<unsigned>(f.data[1]) >> 5U) == 0U && f.data[19] == seq,
+                 "encoded FD sample: " + describe(f));
+      can::SensorSampleFd d;
+      std::uint8_t c = 0;
+      FUZZ_CHECK(can::decode(f, d, c) == Status::ok, "decode(encode(FD sample)) fails: " + describe(f));
+      const double dv[8] = {d.attitude.phi_rad, d.attitude.theta_rad, d.velocity.psi_rad, d.rates.p_rad_s,
+                            d.rates.q_rad_s,    d.rates.r_rad_s,      d.velocity.v_m_s,   d.velocity.w_m_s};
+      for (std::size_t i = 0; i < 8; ++i) {
+        FUZZ_CHECK(dv[i] == r[i] * kRefSampleFd[i].lsb,
+                   "FD decode(encode(x)) is not x quantised: x = " + std::to_string(v[i]));
+      }
+      FUZZ_CHECK(d.attitude.saturated == sat && c == (counter & 0x0FU) && d.attitude.sample_seq == seq, describe(f));
       return;
     }
     default: {

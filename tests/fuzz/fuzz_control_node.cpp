@@ -3,7 +3,8 @@
 // scalar) and double. The input first picks a configuration through the firmware's own keys (the paper or
 // the flyable profile; actuator travel, slew, safe command, node timing, trigger, gains), which must pass
 // config::check() as svfc requires; then a sequence of operations: complete sensor samples with any values
-// (in any order, with losses and counter jumps), single sensor frames, actuator position reports (any flags, counters
+// (in any order, with losses and counter jumps), whole samples as one CAN FD frame (SENS_SAMPLE_FD, any counter,
+// bit-flipped, as a classic frame), single sensor frames, actuator position reports (any flags, counters
 // in and out of sequence, deflections beyond the travel), arbitrary frames (any ID, flags, length, payload, optionally
 // a correct CRC), bit-flipped valid frames, frames handed to on_frame() directly (malformed ones too), control steps at
 // increasing step indices (with jumps), bus-off periods and transmit deadlines that have passed. Invariants:
@@ -110,6 +111,7 @@ struct Model {
   std::array<double, 5> travel_rad{};  ///< Position reports beyond 1.1 x travel are out_of_range.
   can::SequenceCheck fb_seq[5]{};
   can::SequenceCheck seq[3]{};
+  can::SequenceCheck seq_fd{};  ///< SENS_SAMPLE_FD: its own alive counter, each valid frame a whole sample.
   bool got[3]{};
   std::uint8_t ctr[3]{};
   svfc::RejectCounts rejects{};
@@ -130,6 +132,23 @@ struct Model {
     if (!f.extended && f.id == can::kSensorAttitudeId) i = 0;
     if (!f.extended && f.id == can::kSensorRatesId) i = 1;
     if (!f.extended && f.id == can::kSensorPsiVelocityId) i = 2;
+    if (!f.extended && f.id == 0x113) {  // SENS_SAMPLE_FD: CAN FD only, the whole sample in one frame
+      can::SensorSampleFd m;
+      std::uint8_t c = 0;
+      Status s = can::decode(f, m, c);
+      if (s == Status::ok &&
+          !(within_pi(m.attitude.phi_rad) && within_pi(m.attitude.theta_rad) && within_pi(m.velocity.psi_rad)))
+        s = Status::out_of_range;
+      if (s == Status::ok) s = seq_fd.check(c);
+      if (s != Status::ok) {
+        reject(s);
+        return false;
+      }
+      seq_fd.commit(c);
+      got[0] = got[1] = got[2] = false;  // a complete sample ends any partial classic one
+      ++samples;
+      return true;
+    }
     if (!f.extended && f.id >= 0x0B0 && f.id <= 0x0B4) {  // ACT_FB_CAV..FIN4: validated, never a sample
       can::ActuatorFeedback fb;
       std::uint8_t c = 0;
@@ -207,7 +226,7 @@ template <typename T> class Run {
     constexpr unsigned kMaxOps = 2000, kMaxSteps = 400;
     unsigned ops = 0;
     while (!in_.empty() && ops++ < kMaxOps && steps_ < kMaxSteps) {
-      switch (in_.u8() % 10U) {
+      switch (in_.u8() % 11U) {
         case 0:
         case 1:
           send_sample();
@@ -232,6 +251,9 @@ template <typename T> class Run {
           break;
         case 7:
           send(feedback_frame());
+          break;
+        case 10:  // (8 and 9 step: the seeds written before this op keep their meaning)
+          send(fd_sample());
           break;
         default:
           step();
@@ -267,6 +289,33 @@ template <typename T> class Run {
       s = can::encode(can::SensorPsiVelocity{psi, v[0], v[1], false}, counter, f);
     }
     FUZZ_CHECK(s == Status::ok, "sensor encode");
+    return f;
+  }
+
+  /// A whole sample as one SENS_SAMPLE_FD frame: the values of sensor_frame(), its own next counter or any,
+  /// sometimes mutated (a bit flipped, the FD flag cleared, a classic length).
+  CanFrame fd_sample() {
+    const std::uint8_t sel = in_.u8();
+    const auto raw = [&](bool small, double scale) {
+      return small ? static_cast<double>(static_cast<std::int8_t>(in_.u8())) * 100.0
+                   : static_cast<double>(in_.i16()) * scale;
+    };
+    double v[8];
+    for (int i = 0; i < 3; ++i) v[i] = raw((sel & 0x1U) == 0, 16.0) * can::kAttitudeLsbRad;
+    for (int i = 3; i < 6; ++i) v[i] = raw((sel & 0x2U) == 0, 1.0) * can::kRateLsbRadS;
+    for (int i = 6; i < 8; ++i) v[i] = raw((sel & 0x4U) == 0, 0.25) * can::kVelocityLsbMS;
+    const std::uint8_t c = (sel & 0x80U) != 0 ? in_.u8() : fd_ctr_++;
+    const can::SensorSampleFd m{{v[0], v[1], static_cast<std::uint8_t>(seq_++ & 0xFFU), false},
+                                {v[3], v[4], v[5], false},
+                                {v[2], v[6], v[7], false}};
+    CanFrame f;
+    FUZZ_CHECK(can::encode(m, c, f) == Status::ok, "FD sample encode");
+    if ((sel & 0x08U) != 0) {
+      const unsigned bit = in_.u8() % 160U;
+      f.data[bit / 8U] = static_cast<std::uint8_t>(f.data[bit / 8U] ^ (1U << (bit % 8U)));
+    }
+    if ((sel & 0x10U) != 0) f.fd = f.brs = false;
+    if ((sel & 0x20U) != 0) f.len = 8;
     return f;
   }
 
@@ -470,6 +519,7 @@ template <typename T> class Run {
   bool bus_off_ = false;
   std::uint8_t counter_ = 0;
   std::uint8_t fb_ctr_[can::kActuatorCount]{};
+  std::uint8_t fd_ctr_ = 0;  // SENS_SAMPLE_FD's alive counter (mod 16 in the frame)
   std::uint16_t seq_ = 0;
   std::uint64_t k_ = 0;
   bool started_ = false;

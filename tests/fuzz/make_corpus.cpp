@@ -68,8 +68,10 @@ void value(Bytes& b, double x) {
 }
 
 std::size_t protocol_index(std::uint32_t id) {
-  const std::uint32_t ids[] = {0x0A0, 0x0A1, 0x0A2, 0x0A3, 0x0A4, 0x110, 0x111, 0x112, 0x1F0};
-  for (std::size_t i = 0; i < 9; ++i) {
+  // fuzz_support.hpp's kProtocolIds, in its order.
+  const std::uint32_t ids[] = {0x0A0, 0x0A1, 0x0A2, 0x0A3, 0x0A4, 0x110, 0x111, 0x112,
+                               0x1F0, 0x0B0, 0x0B1, 0x0B2, 0x0B3, 0x0B4, 0x113};
+  for (std::size_t i = 0; i < sizeof ids / sizeof ids[0]; ++i) {
     if (ids[i] == id) return i;
   }
   return 0;
@@ -80,6 +82,16 @@ void frame(Bytes& b, const CanFrame& f) {
   u8(b, 0);
   u8(b, static_cast<unsigned>(protocol_index(f.id)));
   u8(b, f.len == can::kActuatorLen ? 1 : 0);
+  for (std::size_t i = 0; i < f.len; ++i) u8(b, f.data[i]);
+}
+/// A CAN FD protocol frame (SENS_SAMPLE_FD) in frame_from()'s encoding: ID by index, the FD and BRS flags, the
+/// FD length 20 (frame_from()'s FD lengths {12, 16, 20, ...} indexed by the selector mod 7: 0x41 % 7 = 2),
+/// its payload.
+void fd_frame(Bytes& b, const CanFrame& f) {
+  u8(b, 0x4U);
+  u8(b, static_cast<unsigned>(protocol_index(f.id)));
+  u8(b, 0x04U | 0x08U);
+  u8(b, 0x41U);
   for (std::size_t i = 0; i < f.len; ++i) u8(b, f.data[i]);
 }
 /// Any frame in frame_from()'s encoding: raw ID, flags, any length (any_length), payload, optionally a CRC fix.
@@ -116,6 +128,12 @@ CanFrame rates(double a, double b, double c, std::uint8_t ctr) {
 CanFrame psi_velocity(double psi, double v, double w, std::uint8_t ctr) {
   CanFrame f;
   (void)can::encode(can::SensorPsiVelocity{psi, v, w, false}, ctr, f);
+  return f;
+}
+CanFrame sample_fd(double phi, double theta, double psi, double p, std::uint8_t seq, std::uint8_t ctr) {
+  CanFrame f;
+  (void)can::encode(can::SensorSampleFd{{phi, theta, seq, false}, {p, -p, 0.5 * p, false}, {psi, 1.5, -0.25, false}},
+                    ctr, f);
   return f;
 }
 CanFrame status(Status s, std::uint8_t mode, std::uint16_t events, std::uint16_t rejected, std::uint8_t ctr) {
@@ -162,6 +180,38 @@ void codec() {
       decode_op(c, g);
       write("codec", std::string("decode-") + n.name + "-flip" + std::to_string(byte), c);
     }
+  }
+  {  // The sample in one CAN FD frame: valid, saturated, bit-flipped, and as a classic frame.
+    const CanFrame fd = sample_fd(0.1, -0.05, 3.1, 1.25, 42, 3);
+    const CanFrame sat = sample_fd(6.0, -6.0, 0.0, 40.0, 9, 15);
+    for (const auto& [name, f] : {std::pair<const char*, CanFrame>{"fd-sample", fd}, {"fd-sample-saturated", sat}}) {
+      Bytes b;
+      u8(b, 0);
+      fd_frame(b, f);
+      write("codec", std::string("decode-") + name, b);
+    }
+    for (std::size_t byte = 0; byte < fd.len; byte += 5) {
+      CanFrame g = fd;
+      g.data[byte] = static_cast<std::uint8_t>(g.data[byte] ^ 0x04U);
+      Bytes c;
+      u8(c, 0);
+      fd_frame(c, g);
+      write("codec", "decode-fd-sample-flip" + std::to_string(byte), c);
+    }
+    Bytes classic(fd.data.begin(), fd.data.begin() + fd.len);
+    Bytes c;
+    u8(c, 0);
+    raw_frame(c, fd.id, 0, fd.len, classic, true);
+    write("codec", "decode-fd-sample-as-classic", c);
+    Bytes e;  // an FD-sample round trip (op 1, kind 5): values at the edges and not finite
+    u8(e, 1);
+    u8(e, 5);
+    u8(e, 0x13);
+    for (double v : {0.1, -3.2, 3.14159, 40.0, -32.7675, 0.0005, 1.23, std::numeric_limits<double>::infinity()})
+      value(e, v);
+    u16(e, 300);
+    for (int i = 0; i < 3; ++i) u8(e, 1);
+    write("codec", "encode-fd-sample", e);
   }
   {  // Near-valid: extended, remote, FD, BRS, ESI and error-frame variants; wrong lengths; not available.
     const CanFrame a = attitude(0.1, 0.2, 7, 4);
@@ -401,6 +451,24 @@ void control_node() {
     u8(b, 5);
     cn_step(b);
     write("control_node", "feedback", b);
+  }
+  {  // Whole samples as one CAN FD frame (op 10): in sequence, then any counter, bit-flipped, as a classic frame.
+    for (const bool flt : {false, true}) {
+      Bytes b;
+      u8(b, flt ? 1 : 0);
+      u8(b, flt ? 1 : 0);  // the paper or the flyable profile
+      for (int k = 0; k < 30; ++k) {
+        u8(b, 10);
+        const unsigned sel = k < 20 ? 0U : k == 22 ? 0x80U : k == 24 ? 0x08U : k == 26 ? 0x10U : k == 28 ? 0x20U : 0U;
+        u8(b, sel);
+        for (int i = 0; i < 8; ++i)
+          u8(b, static_cast<unsigned>(static_cast<std::uint8_t>(static_cast<std::int8_t>(k - 15 + i))));
+        if (sel == 0x80U) u8(b, 3);   // the counter
+        if (sel == 0x08U) u8(b, 77);  // the bit to flip
+        cn_step(b);
+      }
+      write("control_node", std::string("fd-samples-") + (flt ? "float" : "double"), b);
+    }
   }
 }
 

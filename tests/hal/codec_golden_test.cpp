@@ -130,6 +130,95 @@ TEST(CodecGolden, SensorFrames) {
   EXPECT_EQ(a.phi_rad, 7.0);
 }
 
+TEST(CodecGolden, SensorSampleInOneFdFrame) {
+  // SENS_SAMPLE_FD (0x113, CAN FD with BRS, 20 bytes): the values of the SensorFrames case above, packed one
+  // after the other as protocol.hpp's table says, counter 9. As one little-endian integer of 160 bits:
+  //   phi 314159 = 0x4CB2F << 16, theta -20001 = 0xFB1DF << 36, psi -300000 = 0xB6C20 << 56,
+  //   p 40 rad/s saturated to 0x7FFF << 76, q -32767 = 0x8001 << 92, r 500 = 0x01F4 << 108,
+  //   v 123 = 0x007B << 124, w -90 m/s saturated to -8191 = 0x2001 << 138, sequence 0xA5 << 152.
+  // Bytes 2-6 are those of SENS_ATTITUDE (2F CB F4 1D FB). psi from bit 56: byte 7 = 20, byte 8 = 6C, low
+  // nibble of byte 9 = B; p from bit 76: high nibble of byte 9 = F (FB), byte 10 = FF, low nibble of byte 11
+  // = 7; q from bit 92: byte 11 = 17, byte 12 = 00, low nibble of byte 13 = 8; r from bit 108: byte 13 = 48,
+  // byte 14 = 1F, low nibble of byte 15 = 0; v from bit 124: byte 15 = B0, byte 16 = 07 (bits 128-135 =
+  // 0x7B >> 4, bits 136-137 = 0); w from bit 138: byte 17 = 0x01 << 2 = 04, byte 18 = 0x2001 >> 6 = 80;
+  // byte 19 = A5. Byte 1 = counter 9 | saturated flag << 4 = 0x19.
+  // CRC over 13 01 | 19 2F CB F4 1D FB 20 6C FB FF 17 00 48 1F B0 07 04 80 A5 = 0x2C (a separate script of
+  // the same register: poly 0x1D, init 0xFF, xor-out 0xFF, check "123456789" = 0x4B).
+  const SensorSampleFd in{{3.14159, -0.20001, 0xA5, false}, {40.0, -32.767, 0.5, false}, {-3.0, 1.23, -90.0, false}};
+  CanFrame f;
+  ASSERT_EQ(encode(in, 9, f), Status::ok);
+  EXPECT_TRUE(f.fd);
+  EXPECT_TRUE(f.brs);
+  EXPECT_FALSE(f.esi);
+  EXPECT_TRUE(svfc::hal::is_well_formed(f));
+  CanFrame classic_view = f;  // expect_frame checks a classic frame's flags; the bytes are what matter here
+  classic_view.fd = classic_view.brs = false;
+  expect_frame(classic_view, 0x113,
+               {0x19, 0x2F, 0xCB, 0xF4, 0x1D, 0xFB, 0x20, 0x6C, 0xFB, 0xFF, 0x17, 0x00, 0x48, 0x1F, 0xB0, 0x07, 0x04,
+                0x80, 0xA5},
+               0x2C);
+  SensorSampleFd m;
+  std::uint8_t c = 0;
+  ASSERT_EQ(decode(f, m, c), Status::ok);
+  EXPECT_EQ(c, 9);
+  EXPECT_EQ(m.attitude.phi_rad, 314159 * 1e-5);
+  EXPECT_EQ(m.attitude.theta_rad, -20001 * 1e-5);
+  EXPECT_EQ(m.attitude.sample_seq, 0xA5);
+  EXPECT_EQ(m.velocity.psi_rad, -300000 * 1e-5);
+  EXPECT_EQ(m.rates.p_rad_s, 32767 * 1e-3);
+  EXPECT_EQ(m.rates.q_rad_s, -32767 * 1e-3);
+  EXPECT_EQ(m.rates.r_rad_s, 500 * 1e-3);
+  EXPECT_EQ(m.velocity.v_m_s, 123 * 1e-2);
+  EXPECT_EQ(m.velocity.w_m_s, -8191 * 1e-2);
+  EXPECT_TRUE(m.attitude.saturated && m.rates.saturated && m.velocity.saturated);
+  // ESI is the transmitter's error state, not the frame's content: still valid. Without BRS too.
+  CanFrame esi = f;
+  esi.esi = true;
+  esi.brs = false;
+  EXPECT_EQ(decode(esi, m, c), Status::ok);
+
+  // Rejections, each under its own reason, the output untouched.
+  const SensorSampleFd sentinel{{7.0, 7.0, 7, false}, {7.0, 7.0, 7.0, false}, {7.0, 7.0, 7.0, false}};
+  const auto refused = [&](const CanFrame& g) {
+    SensorSampleFd out = sentinel;
+    std::uint8_t ctr = 3;
+    const Status st = decode(g, out, ctr);
+    EXPECT_EQ(out.attitude.phi_rad, 7.0);
+    EXPECT_EQ(out.velocity.w_m_s, 7.0);
+    EXPECT_EQ(ctr, 3);
+    return st;
+  };
+  CanFrame g = f;
+  g.fd = g.brs = false;
+  g.len = 8;
+  EXPECT_EQ(refused(g), Status::bad_format) << "the FD sample as a classic frame";
+  g = f;
+  g.len = 24;
+  EXPECT_EQ(refused(g), Status::bad_length);
+  g = f;
+  g.data[12] = static_cast<std::uint8_t>(g.data[12] ^ 0x01);
+  EXPECT_EQ(refused(g), Status::bad_crc);
+  g = f;
+  g.data[1] = static_cast<std::uint8_t>(g.data[1] | 0x20);
+  g.data[0] = frame_crc(g);
+  EXPECT_EQ(refused(g), Status::reserved_bits);
+  // q = "not available" (-2^15 = 0x8000 at bits 92-107: byte 11 high nibble 0, byte 12 = 00, byte 13 low
+  // nibble 8) with a valid CRC.
+  g = f;
+  g.data[11] = static_cast<std::uint8_t>(g.data[11] & 0x0F);
+  g.data[12] = 0x00;
+  g.data[13] = static_cast<std::uint8_t>((g.data[13] & 0xF0) | 0x08);
+  g.data[0] = frame_crc(g);
+  EXPECT_EQ(refused(g), Status::value_not_available);
+  // The classic sensor frames in FD format are a format mismatch too.
+  CanFrame att;
+  ASSERT_EQ(encode(SensorAttitude{0.1, 0.2, 3, false}, 1, att), Status::ok);
+  att.fd = true;
+  SensorAttitude a{1.0, 1.0, 1, false};
+  EXPECT_EQ(decode(att, a, c), Status::bad_format);
+  EXPECT_EQ(a.phi_rad, 1.0);
+}
+
 TEST(CodecGolden, FirmwareStatus) {
   CanFrame f;
   // Status failsafe (7), mode 0x15, events 0x1234, rejected 0xABCD (both LE), counter 5.

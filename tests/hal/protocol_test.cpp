@@ -240,7 +240,8 @@ TEST(Dbc, AgreesWithTheCodec) {
       frames[current].second[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "-", std::stod(m[5])};
     }
   }
-  ASSERT_EQ(frames.size(), 14u) << "five commands, five feedback reports, three sensor frames, the status";
+  ASSERT_EQ(frames.size(), 15u)
+      << "five commands, five feedback reports, three sensor frames, the FD sensor frame, the status";
   for (std::uint32_t i = 0; i < kActuatorCount; ++i) {
     const auto& fr = frames.at(kActuatorBaseId + i);
     EXPECT_EQ(fr.first, kActuatorLen);
@@ -271,9 +272,9 @@ TEST(Dbc, AgreesWithTheCodec) {
     double lsb;
   };
   // Each sensor frame's fields back to back from bit 16 to bit 63 (protocol.hpp's table).
-  const auto check = [&](std::uint32_t id, std::initializer_list<Want> fields) {
+  const auto check = [&](std::uint32_t id, std::initializer_list<Want> fields, int len = kSensorLen) {
     const auto& fr = frames.at(id);
-    EXPECT_EQ(fr.first, kSensorLen);
+    EXPECT_EQ(fr.first, len);
     int start = 16;
     for (const Want& w : fields) {
       const Sig& s = fr.second.at(w.name);
@@ -284,7 +285,7 @@ TEST(Dbc, AgreesWithTheCodec) {
       EXPECT_DOUBLE_EQ(s.scale, w.lsb) << w.name;
       start += s.len;
     }
-    EXPECT_EQ(start, 64) << "frame " << id << " is full";
+    EXPECT_EQ(start, 8 * len) << "frame " << id << " is full";
   };
   check(kSensorAttitudeId, {{"Phi", 16, kAttitudeBits, kAttitudeLsbRad},
                             {"Theta", 36, kAttitudeBits, kAttitudeLsbRad},
@@ -294,6 +295,33 @@ TEST(Dbc, AgreesWithTheCodec) {
   check(kSensorPsiVelocityId, {{"Psi", 16, kAttitudeBits, kAttitudeLsbRad},
                                {"V", 36, kVelocityBits, kVelocityLsbMS},
                                {"W", 50, kVelocityBits, kVelocityLsbMS}});
+  // SENS_SAMPLE_FD: the same fields at the same widths and LSBs, back to back from bit 16 to bit 160.
+  check(kSensorSampleFdId,
+        {{"Phi", 16, kAttitudeBits, kAttitudeLsbRad},
+         {"Theta", 36, kAttitudeBits, kAttitudeLsbRad},
+         {"Psi", 56, kAttitudeBits, kAttitudeLsbRad},
+         {"P", 76, kRateBits, kRateLsbRadS},
+         {"Q", 92, kRateBits, kRateLsbRadS},
+         {"R", 108, kRateBits, kRateLsbRadS},
+         {"V", 124, kVelocityBits, kVelocityLsbMS},
+         {"W", 138, kVelocityBits, kVelocityLsbMS},
+         {"SampleSeq", 152, kSampleSeqBits, 1.0}},
+        kSensorSampleFdLen);
+  // The frame format (Vector's VFrameFormat attribute, 14 = StandardCAN_FD; CANFD_BRS 1): that frame and no
+  // other is CAN FD with the bit-rate switch, as the codec sends it.
+  const std::regex format(R"(BA_ "VFrameFormat" BO_ (\d+) (\d+);)");
+  const std::regex brs(R"(BA_ "CANFD_BRS" BO_ (\d+) (\d+);)");
+  std::map<std::uint32_t, int> fd_format, fd_brs;
+  for (std::sregex_iterator it(text.begin(), text.end(), format), end; it != end; ++it)
+    fd_format[static_cast<std::uint32_t>(std::stoul((*it)[1]))] = std::stoi((*it)[2]);
+  for (std::sregex_iterator it(text.begin(), text.end(), brs), end; it != end; ++it)
+    fd_brs[static_cast<std::uint32_t>(std::stoul((*it)[1]))] = std::stoi((*it)[2]);
+  EXPECT_EQ(fd_format, (std::map<std::uint32_t, int>{{kSensorSampleFdId, 14}}));
+  EXPECT_EQ(fd_brs, (std::map<std::uint32_t, int>{{kSensorSampleFdId, 1}}));
+  EXPECT_NE(text.find(R"(BA_DEF_DEF_ "VFrameFormat" "StandardCAN";)"), std::string::npos) << "classic by default";
+  CanFrame sample;
+  ASSERT_EQ(encode(SensorSampleFd{}, 0, sample), Status::ok);
+  EXPECT_TRUE(sample.fd && sample.brs);
   // Every signed sensor field's stated range is its width's largest raw value times the LSB.
   const std::regex range(R"(SG_ (\w+) : \d+\|(\d+)@1- \(([0-9.eE+-]+),0\) \[([0-9.eE+-]+)\|([0-9.eE+-]+)\])");
   int ranged = 0;
@@ -303,7 +331,8 @@ TEST(Dbc, AgreesWithTheCodec) {
     EXPECT_NEAR(std::stod((*it)[4]), -max, 1e-9) << (*it)[1];
     ++ranged;
   }
-  EXPECT_EQ(ranged, 5 + 5 + 8) << "five commanded and five measured deflections, eight sensor values";
+  EXPECT_EQ(ranged, 5 + 5 + 8 + 8)
+      << "five commanded and five measured deflections, eight sensor values in classic frames and eight in FD";
   EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
   for (const auto& [id, fr] : frames) {
     EXPECT_EQ(fr.second.at("CRC").start, 0) << id;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "svsim/app/commands.hpp"
 #include "svsim/runners/closed_loop.hpp"
@@ -134,6 +135,63 @@ TEST(Cli, ErrorsGiveExitCodes) {
   EXPECT_EQ(run_cli({"svsim", "run", "--set", "trigger.a_et=2", "--out-dir", dir}), kExitUsage);
   EXPECT_EQ(run_cli({"svsim", "run", "--inertia", "as-printed", "--out-dir", dir, "--quiet"}), kExitDiverged);
   EXPECT_EQ(run_cli({"svsim", "run", "--dt", "0.00015", "--out-dir", dir}), kExitUsage);
+}
+
+TEST(Cli, CanFdOptionsAreRefusedWhereTheyMeanNothing) {
+  const std::string dir = ::testing::TempDir() + "svsim_cli_fd_refused";
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(run_cli({"svsim", "run", "--can-fd", "--duration", "0.01", "--out-dir", dir}), kExitUsage)
+      << "no bus without --codec";
+  EXPECT_EQ(run_cli({"svsim", "run", "--codec", "--data-bitrate", "2e6", "--duration", "0.01", "--out-dir", dir}),
+            kExitUsage)
+      << "no data phase without --can-fd";
+  EXPECT_EQ(
+      run_cli({"svsim", "run", "--codec", "--can-fd", "--data-bitrate", "0", "--duration", "0.01", "--out-dir", dir}),
+      kExitUsage);
+  EXPECT_FALSE(std::filesystem::exists(dir)) << "refused before any output exists";
+}
+
+TEST(ClosedLoop, CanFdCarriesTheSampleInOneFrameAndChangesNothingElse) {
+  // The FD sample has the classic frames' fields and resolution (protocol.hpp): the run must be the classic
+  // codec run step for step; only the sensor traffic differs, one frame per sample instead of three.
+  const Scenario sc = find_scenario("paper-4.1");
+  const SimConfig cfg = config(sc);
+  ClosedLoopOptions opt;
+  opt.duration_s = 1.0;
+  opt.codec = true;
+  std::vector<StepRecord> classic, fd;
+  const RunSummary a = run_closed_loop(cfg, sc, opt, [&](const StepRecord& r) { classic.push_back(r); });
+  opt.can_fd = true;
+  const RunSummary b = run_closed_loop(cfg, sc, opt, [&](const StepRecord& r) { fd.push_back(r); });
+  ASSERT_EQ(classic.size(), 1000u);
+  ASSERT_EQ(fd.size(), classic.size());
+  for (std::size_t k = 0; k < fd.size(); ++k) {
+    ASSERT_EQ(fd[k].euler_rad, classic[k].euler_rad) << k;
+    ASSERT_EQ(fd[k].omega_body_rad_s, classic[k].omega_body_rad_s) << k;
+    ASSERT_EQ(fd[k].u_cmd_rad, classic[k].u_cmd_rad) << k;
+    ASSERT_EQ(fd[k].event, classic[k].event) << k;
+  }
+  const nlohmann::json& ca = a.extra.at("can");
+  const nlohmann::json& cb = b.extra.at("can");
+  EXPECT_EQ(ca["sensor_frames"], 3000);
+  EXPECT_EQ(cb["sensor_frames"], 1000);
+  EXPECT_EQ(cb["fd_frames"], 1000);
+  EXPECT_EQ(cb["actuator_frames"], ca["actuator_frames"]);
+  EXPECT_EQ(cb["bits"]["actuator"], ca["bits"]["actuator"]);
+  EXPECT_FALSE(ca.contains("fd_frames"));
+  // A 20-byte FD frame with BRS, bounded by counting its fields: at the nominal rate SOF..BRS (17 bits) and
+  // ACK slot, ACK delimiter, EOF, IFS (12 bits); at the data rate ESI, DLC, 160 data bits, the stuff count (4),
+  // CRC-17, its 6 fixed stuff bits and the CRC delimiter (5 + 160 + 4 + 17 + 6 + 1 = 193 bits); and at most
+  // 1 + (182 - 5) / 4 = 45 dynamic stuff bits over SOF..data (182 bits), in either phase. So between
+  // 29 us + 193 / 5 us = 67.6 us and 29 + 45 us + 38.6 us = 112.6 us at 1 / 5 Mbit/s: 1000 samples in 1 s
+  // load the bus 6.76-11.26 %. The three classic 8-byte frames take 3 x 111-135 bits (the Linux kernel's
+  // classic lengths without / with worst-case stuffing): 33.3-40.5 %.
+  const double fd_load = cb["sensor_bus_load_percent"].get<double>();
+  EXPECT_GE(fd_load, 6.76);
+  EXPECT_LE(fd_load, 11.26);
+  const double classic_load = 100.0 * ca["bits"]["sensor"].get<double>() / 1e6;
+  EXPECT_GE(classic_load, 33.3);
+  EXPECT_LE(classic_load, 40.5);
 }
 
 }  // namespace

@@ -4,11 +4,16 @@
 // skip loudly, and scripts/test.sh never counts that as a pass (it runs them in the VM).
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -133,6 +138,93 @@ TEST(Hil, ActuatorFeedbackOverTheBusMatchesTheInProcessRun) {
   EXPECT_EQ(sh["can"]["frames_by_id"]["0x0B3"]["frames"], 250);
   EXPECT_EQ(sh["can"]["accounting"]["simulator_to_firmware"]["missing_at_firmware"], 0);
   EXPECT_TRUE(std::regex_search(slurp(h + "/candump.log"), std::regex(R"(\) vcan0 0B[0-4]#[0-9A-F]{10}\n)")));
+}
+
+/// One line of a candump -l log, parsed here on its own terms (can-utils' format, not our writer's code):
+/// `(sec.usec) IFACE ID#DATA` or, CAN FD, `ID##FDATA` with F the flags nibble (1 = BRS).
+struct LoggedFrame {
+  std::uint32_t id = 0;
+  bool fd = false, brs = false;
+  std::vector<std::uint8_t> data;
+};
+std::vector<LoggedFrame> parse_candump(const std::string& text) {
+  std::vector<LoggedFrame> out;
+  const std::regex line(R"(\(\d+\.\d{6}\) vcan0 ([0-9A-F]{3})#(#([0-9A-F]))?([0-9A-F]*))");
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) {
+    std::smatch m;
+    if (!std::regex_match(l, m, line)) {
+      ADD_FAILURE() << "not a candump line: " << l;
+      continue;
+    }
+    LoggedFrame f;
+    f.id = static_cast<std::uint32_t>(std::stoul(m[1], nullptr, 16));
+    f.fd = m[2].matched;
+    f.brs = f.fd && (std::stoul(m[3], nullptr, 16) & 1U) != 0;
+    const std::string hex = m[4];
+    for (std::size_t i = 0; i + 1 < hex.size(); i += 2) {
+      f.data.push_back(static_cast<std::uint8_t>(std::stoul(hex.substr(i, 2), nullptr, 16)));
+    }
+    out.push_back(f);
+  }
+  return out;
+}
+
+TEST(Hil, CanFdLockstepMatchesTheInProcessFdRunAndItsLogReplays) {
+  REQUIRE_VCAN();
+  // The sample as one SENS_SAMPLE_FD frame over vcan0 (FD MTU): the lockstep trace is the in-process FD codec
+  // run's, which is the classic run's (same fields and resolution); one sensor frame per step.
+  const std::string h = dir("fd_h"), c = dir("fd_c"), k = dir("fd_classic");
+  ASSERT_EQ(cli({"svsim", "hil", "--can-fd", "--duration", "0.3", "--firmware", kFirmware, "--out-dir", h, "--quiet"}),
+            0);
+  ASSERT_EQ(cli({"svsim", "run", "--codec", "--can-fd", "--duration", "0.3", "--out-dir", c, "--quiet"}), 0);
+  ASSERT_EQ(cli({"svsim", "run", "--codec", "--duration", "0.3", "--out-dir", k, "--quiet"}), 0);
+  const std::string th = slurp(h + "/trace.csv");
+  EXPECT_TRUE(th == slurp(c + "/trace.csv")) << "the FD lockstep trace differs from the in-process FD run";
+  EXPECT_TRUE(th == slurp(k + "/trace.csv")) << "the FD sample changed what the firmware measured";
+  const nlohmann::json sh = load(h + "/summary.json"), sc = load(c + "/summary.json");
+  EXPECT_EQ(sh["can"]["sensor_frames"], 300);
+  EXPECT_EQ(sh["can"]["fd_frames"], 300);
+  EXPECT_EQ(sh["can"]["frames_by_id"]["0x113"]["frames"], 300);
+  EXPECT_EQ(sh["can"]["bits"], sc["can"]["bits"]) << "the same frames, the same wire bits";
+  EXPECT_EQ(sh["can"]["accounting"]["simulator_to_firmware"]["missing_at_firmware"], 0);
+
+  // The log replays with can-utils' canplayer onto vcan0 (FD frames need the FD MTU, which canplayer checks):
+  // a socket opened for FD frames receives exactly the logged frames, in order, FD flags and bytes included.
+  const std::vector<LoggedFrame> logged = parse_candump(slurp(h + "/candump.log"));
+  ASSERT_GT(logged.size(), 300u);
+  svfc::hal::SocketCanBus rx;
+  ASSERT_EQ(rx.open("vcan0", nullptr, true), svfc::Status::ok);
+  std::atomic<bool> done{false};
+  int rc = -1;
+  std::thread player([&] {
+    rc = std::system(("canplayer -t -g 1 -I " + h + "/candump.log").c_str());  // a frame per ms
+    done = true;
+  });
+  std::vector<svfc::hal::CanFrame> got;
+  auto quiet_since = std::chrono::steady_clock::now();
+  while (!done || std::chrono::steady_clock::now() - quiet_since < std::chrono::milliseconds(500)) {
+    svfc::hal::CanFrame f;
+    if (rx.receive(f) == svfc::Status::ok) {
+      got.push_back(f);
+      quiet_since = std::chrono::steady_clock::now();
+    } else {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+  player.join();
+  ASSERT_EQ(rc, 0) << "canplayer failed (can-utils installed? scripts/setup.sh vm)";
+  ASSERT_EQ(got.size(), logged.size());
+  std::size_t fd_seen = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    ASSERT_EQ(got[i].id, logged[i].id) << i;
+    ASSERT_EQ(got[i].fd, logged[i].fd) << i;
+    ASSERT_EQ(got[i].brs, logged[i].brs) << i;
+    ASSERT_EQ(static_cast<std::size_t>(got[i].len), logged[i].data.size()) << i;
+    for (std::size_t b = 0; b < logged[i].data.size(); ++b) ASSERT_EQ(got[i].data[b], logged[i].data[b]) << i;
+    if (got[i].fd) ++fd_seen;
+  }
+  EXPECT_EQ(fd_seen, 300u);
 }
 
 TEST(Hil, MalformedFramesAreRejectedAndCountedAndChangeNothing) {

@@ -134,6 +134,70 @@ TEST(Traffic, CountsBitsBaselineAndReduction) {
   EXPECT_DOUBLE_EQ(js["reduction_percent"]["actuator_frames"].get<double>(), 80.0);
 }
 
+TEST(SensorNode, TheFdFrameCarriesWhatTheThreeClassicFramesCarry) {
+  PlantConfig pc{};
+  State x = initial_state(pc, Vec3(0.123456, -0.5, 3.5));
+  x(kP) = -2.5e-4;  // a quarter LSB: rounds to 0
+  x(kR) = 13.0004;  // case 2's peak rate, to the mrad/s
+  x(kV) = -0.0149;  // -1.49 LSB: rounds to -1
+  SensorNode classic, fd;
+  for (int n = 0; n < 18; ++n) {  // past the 4-bit counter's wrap
+    (void)classic.frames(x);
+    const svfc::hal::CanFrame f = fd.fd_frame(x);
+    EXPECT_EQ(f.id, can::kSensorSampleFdId);
+    EXPECT_TRUE(f.fd && f.brs);
+    EXPECT_EQ(f.len, can::kSensorSampleFdLen);
+    EXPECT_EQ(f.data[1] & 0x0F, n & 0x0F) << "the counter advances by one per sample";
+    const SensorSample& a = classic.last_decoded();
+    const SensorSample& b = fd.last_decoded();
+    EXPECT_EQ(b.attitude.phi_rad, a.attitude.phi_rad);
+    EXPECT_EQ(b.attitude.theta_rad, a.attitude.theta_rad);
+    EXPECT_EQ(b.attitude.sample_seq, a.attitude.sample_seq);
+    EXPECT_EQ(b.attitude.sample_seq, n & 0xFF);
+    EXPECT_EQ(b.velocity.psi_rad, a.velocity.psi_rad);
+    EXPECT_EQ(b.rates.p_rad_s, 0.0);
+    EXPECT_EQ(b.rates.r_rad_s, 13000 * 1e-3);
+    EXPECT_EQ(b.rates.q_rad_s, a.rates.q_rad_s);
+    EXPECT_EQ(b.velocity.v_m_s, -1 * 1e-2);
+    EXPECT_EQ(b.velocity.w_m_s, a.velocity.w_m_s);
+  }
+}
+
+TEST(Traffic, FdFramesLoadTheBusByTheirTimeOnTheWire) {
+  // The hand-worked FD frame of WireBits.HandWorkedFdFrameWithBitRateSwitch (ID 0, no data, BRS): 31 bits at
+  // the nominal rate and 33 in the data phase. 1000 of them in 1 s at 1 / 5 Mbit/s: 1000 x (31 us + 6.6 us)
+  // = 37.6 ms, a bus load of 3.76 %. Plus 1000 classic frames of ID 0x25F without data (50 bits each, the
+  // hand-worked classic case): 50 ms, 5 %.
+  svfc::hal::CanFrame fd;
+  fd.fd = fd.brs = true;
+  svfc::hal::CanFrame classic;
+  classic.id = 0x25F;
+  TrafficMeter m;
+  for (int i = 0; i < 1000; ++i) {
+    m.record(fd, FrameKind::sensor);
+    m.record(classic, FrameKind::status);
+  }
+  EXPECT_EQ(m.fd_frames(), 1000u);
+  EXPECT_EQ(m.bits(FrameKind::sensor), 64000u);
+  EXPECT_NEAR(m.wire_time_s(FrameKind::sensor, 1e6, 5e6), 37.6e-3, 1e-12);
+  const nlohmann::json js = m.json(1.0, 1e6, 5e6);
+  EXPECT_EQ(js["fd_frames"], 1000);
+  EXPECT_EQ(js["data_bitrate_bit_s"], 5e6);
+  EXPECT_EQ(js["bits"]["data_phase"], 33000);
+  EXPECT_NEAR(js["sensor_bus_load_percent"].get<double>(), 3.76, 1e-9);
+  EXPECT_NEAR(js["bus_load_percent"].get<double>(), 8.76, 1e-9);
+  // At a 2 Mbit/s data phase: 31 + 16.5 us per FD frame.
+  EXPECT_NEAR(m.json(1.0, 1e6, 2e6)["sensor_bus_load_percent"].get<double>(), 4.75, 1e-9);
+  // Without FD frames the summary has no FD keys and the classic load: 1000 x 50 bits of 1e6 = 5 %.
+  TrafficMeter c;
+  for (int i = 0; i < 1000; ++i) c.record(classic, FrameKind::status);
+  const nlohmann::json jc = c.json(1.0, 1e6, 5e6);
+  EXPECT_FALSE(jc.contains("fd_frames"));
+  EXPECT_FALSE(jc.contains("sensor_bus_load_percent"));
+  EXPECT_FALSE(jc["bits"].contains("data_phase"));
+  EXPECT_DOUBLE_EQ(jc["bus_load_percent"].get<double>(), 5.0);
+}
+
 TEST(Traffic, CandumpLogFormat) {
   const std::string path = ::testing::TempDir() + "svfc_candump_test.log";
   {

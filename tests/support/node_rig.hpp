@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The bench the ControlNode tests share: an in-process medium with the firmware's bus and the simulator's,
-// the emulated sensor node's complete samples (three frames with one alive counter), the actuator nodes'
-// position reports (each actuator's own counter), and the frames the firmware sent. Header-only.
+// the emulated sensor node's complete samples (three frames with one alive counter, or one CAN FD frame), the actuator
+// nodes' position reports (each actuator's own counter), and the frames the firmware sent. Header-only.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -30,6 +30,15 @@ struct NodeRig {
     ASSERT_EQ(can::encode(can::SensorRates{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
     ASSERT_EQ(can::encode(can::SensorPsiVelocity{0.0, 0.0, 0.0, false}, ctr, f), Status::ok);
+    ASSERT_EQ(sim->send(f), Status::ok);
+    ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
+  }
+  /// The same sample as send_sample() as one SENS_SAMPLE_FD frame (CAN FD), with the same counter sequence.
+  void send_sample_fd(double phi, double theta = 0.0) {
+    namespace can = hal::can;
+    hal::CanFrame f;
+    const can::SensorSampleFd m{{phi, theta, ctr, false}, {0.0, 0.0, 0.0, false}, {0.0, 0.0, 0.0, false}};
+    ASSERT_EQ(can::encode(m, ctr, f), Status::ok);
     ASSERT_EQ(sim->send(f), Status::ok);
     ctr = static_cast<std::uint8_t>((ctr + 1) & 0x0F);
   }

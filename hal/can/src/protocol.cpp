@@ -27,11 +27,13 @@ void seal(CanFrame& f, std::uint8_t counter, std::uint8_t flags) noexcept {
   f.data[0] = frame_crc(f);
 }
 
-/// The checks every frame of this protocol passes, in order: a classic base data frame (BRS and ESI exist in
-/// CAN FD only: on a classic frame they are a classic/FD mismatch), the expected ID and length, the CRC, and
-/// no reserved flag bit set (`allowed_flags` are the flag bits this frame may carry).
-Status verify(const CanFrame& f, std::uint32_t id, std::uint8_t len, std::uint8_t allowed_flags) noexcept {
-  if (f.error || f.extended || f.rtr || f.fd || f.brs || f.esi) return Status::bad_format;
+/// The checks every frame of this protocol passes, in order: a base data frame in the frame's format (classic,
+/// or CAN FD for SENS_SAMPLE_FD; BRS and ESI exist in CAN FD only: on a classic frame they are a classic/FD
+/// mismatch), the expected ID and length, the CRC, and no reserved flag bit set (`allowed_flags` are the flag
+/// bits this frame may carry).
+Status verify(const CanFrame& f, std::uint32_t id, std::uint8_t len, std::uint8_t allowed_flags,
+              bool fd = false) noexcept {
+  if (f.error || f.extended || f.rtr || f.fd != fd || (!f.fd && (f.brs || f.esi))) return Status::bad_format;
   if (f.id != id) return Status::unknown_id;
   if (f.len != len) return Status::bad_length;
   if (f.data[0] != frame_crc(f)) return Status::bad_crc;
@@ -85,15 +87,19 @@ bool to_field(double value, const Field& d, std::int32_t& raw, bool& saturated) 
 }
 
 /// Encode N signed fields (saturating, flagged) and an optional unsigned extra field into a sensor frame.
+/// `len` and `fd`: the frame's length and format (the classic sensor frames, or SENS_SAMPLE_FD with BRS).
 template <std::size_t N> Status encode_fields(std::uint32_t id, const double (&v)[N], const Field (&d)[N],
                                               std::uint8_t counter, CanFrame& out, unsigned extra_start = 0,
-                                              unsigned extra_width = 0, std::uint32_t extra = 0) noexcept {
+                                              unsigned extra_width = 0, std::uint32_t extra = 0,
+                                              std::uint8_t len = kSensorLen, bool fd = false) noexcept {
   std::int32_t raw[N];
   bool sat = false;
   for (std::size_t i = 0; i < N; ++i) {
     if (!to_field(v[i], d[i], raw[i], sat)) return Status::invalid_argument;
   }
-  begin(out, id, kSensorLen);
+  begin(out, id, len);
+  out.fd = fd;
+  out.brs = fd;
   for (std::size_t i = 0; i < N; ++i) {
     put_field(out, d[i].start, d[i].width, static_cast<std::uint32_t>(raw[i]) & ((1U << d[i].width) - 1U));
   }
@@ -103,8 +109,9 @@ template <std::size_t N> Status encode_fields(std::uint32_t id, const double (&v
 }
 
 template <std::size_t N> Status decode_fields(const CanFrame& f, std::uint32_t id, const Field (&d)[N], double (&v)[N],
-                                              bool& sat, std::uint8_t& counter) noexcept {
-  const Status s = verify(f, id, kSensorLen, kFlagSaturated);
+                                              bool& sat, std::uint8_t& counter, std::uint8_t len = kSensorLen,
+                                              bool fd = false) noexcept {
+  const Status s = verify(f, id, len, kFlagSaturated, fd);
   if (s != Status::ok) return s;
   for (std::size_t i = 0; i < N; ++i) {
     const std::int32_t raw = get_signed(f, d[i]);
@@ -125,6 +132,16 @@ constexpr Field kPsiVelocityFields[3] = {
     {16, kAttitudeBits, kAttitudeLsbRad}, {36, kVelocityBits, kVelocityLsbMS}, {50, kVelocityBits, kVelocityLsbMS}};
 static_assert(kSampleSeqStart + kSampleSeqBits == 64 && 36 + kAttitudeBits == kSampleSeqStart, "attitude frame full");
 static_assert(50 + kVelocityBits == 64 && 16 + kAttitudeBits == 36 && 36 + kVelocityBits == 50, "psi/velocity full");
+// SENS_SAMPLE_FD: the same fields at the same resolution, one after the other (phi theta psi p q r v w, then
+// the sequence), so that a sample decodes to exactly the values of the classic three frames.
+constexpr Field kSampleFdFields[8] = {{16, kAttitudeBits, kAttitudeLsbRad}, {36, kAttitudeBits, kAttitudeLsbRad},
+                                      {56, kAttitudeBits, kAttitudeLsbRad}, {76, kRateBits, kRateLsbRadS},
+                                      {92, kRateBits, kRateLsbRadS},        {108, kRateBits, kRateLsbRadS},
+                                      {124, kVelocityBits, kVelocityLsbMS}, {138, kVelocityBits, kVelocityLsbMS}};
+constexpr unsigned kSampleFdSeqStart = 152;
+static_assert(138 + kVelocityBits == kSampleFdSeqStart && kSampleFdSeqStart + kSampleSeqBits == 8U * kSensorSampleFdLen,
+              "SENS_SAMPLE_FD full");
+static_assert(is_valid_fd_length(kSensorSampleFdLen), "SENS_SAMPLE_FD has a CAN FD length");
 
 }  // namespace
 
@@ -231,6 +248,25 @@ Status decode(const CanFrame& f, SensorPsiVelocity& m, std::uint8_t& counter) no
   bool sat = false;
   const Status s = decode_fields(f, kSensorPsiVelocityId, kPsiVelocityFields, v, sat, counter);
   if (s == Status::ok) m = {v[0], v[1], v[2], sat};
+  return s;
+}
+
+Status encode(const SensorSampleFd& m, std::uint8_t counter, CanFrame& out) noexcept {
+  const double v[8] = {m.attitude.phi_rad, m.attitude.theta_rad, m.velocity.psi_rad, m.rates.p_rad_s,
+                       m.rates.q_rad_s,    m.rates.r_rad_s,      m.velocity.v_m_s,   m.velocity.w_m_s};
+  return encode_fields(kSensorSampleFdId, v, kSampleFdFields, counter, out, kSampleFdSeqStart, kSampleSeqBits,
+                       m.attitude.sample_seq, kSensorSampleFdLen, true);
+}
+
+Status decode(const CanFrame& f, SensorSampleFd& m, std::uint8_t& counter) noexcept {
+  double v[8];
+  bool sat = false;
+  const Status s = decode_fields(f, kSensorSampleFdId, kSampleFdFields, v, sat, counter, kSensorSampleFdLen, true);
+  if (s == Status::ok) {
+    m.attitude = {v[0], v[1], static_cast<std::uint8_t>(get_field(f, kSampleFdSeqStart, kSampleSeqBits)), sat};
+    m.rates = {v[3], v[4], v[5], sat};
+    m.velocity = {v[2], v[6], v[7], sat};
+  }
   return s;
 }
 

@@ -107,6 +107,8 @@ struct RunCommand {
   std::string out_dir;
   bool quiet = false;
   bool codec = false;
+  bool can_fd = false;
+  std::optional<double> data_bitrate_bit_s;
   std::string initial_attitude;
 };
 
@@ -121,6 +123,17 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
   app.add_option("--out-dir", rc.out_dir, "Write trace.csv and summary.json here")->required();
   app.add_flag("--quiet", rc.quiet, "Do not print the summary table");
   app.add_option("--initial-attitude", rc.initial_attitude, "PHI,THETA,PSI in rad, instead of the scenario's X1(0)");
+  app.add_flag("--can-fd", rc.can_fd,
+               "A CAN FD bus: the sensor sample as one SENS_SAMPLE_FD frame (run: with --codec)");
+  app.add_option("--data-bitrate", rc.data_bitrate_bit_s, "CAN FD data-phase bit rate for the bus load, bit/s (5e6)")
+      ->check(number_in(kPositive));
+}
+
+/// --can-fd and --data-bitrate: refused where they mean nothing (before any output exists).
+void check_bus_options(const RunCommand& rc, bool bus) {
+  if (rc.can_fd && !bus) throw ConfigError("--can-fd: only a run over a bus has one (add --codec)");
+  if (rc.data_bitrate_bit_s && !rc.can_fd)
+    throw ConfigError("--data-bitrate: only a CAN FD bus has a data phase (add --can-fd)");
 }
 
 /// The named scenario, with the initial attitude overridden when asked.
@@ -168,9 +181,12 @@ double run_length(const RunCommand& rc, const Scenario& sc, const SimConfig& cfg
 int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   const Scenario sc = scenario_of(rc);
   const SimConfig cfg = build_config(m, &sc, run_flags(rc));
+  check_bus_options(rc, rc.codec);
   ClosedLoopOptions opt;
   opt.duration_s = run_length(rc, sc, cfg);
   opt.codec = rc.codec;
+  opt.can_fd = rc.can_fd;
+  if (rc.data_bitrate_bit_s) opt.data_bitrate_bit_s = *rc.data_bitrate_bit_s;
   if (rc.scalar == "float") opt.scalar = Scalar::single;
   else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
   std::filesystem::create_directories(rc.out_dir);
@@ -234,7 +250,10 @@ Settings hil_flags(const RunCommand& rc, const HilCommand& h) {
 int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   const Scenario sc = scenario_of(rc);
   const SimConfig cfg = build_config(m, &sc, hil_flags(rc, h));
+  check_bus_options(rc, true);
   h.opt.duration_s = run_length(rc, sc, cfg);
+  h.opt.can_fd = rc.can_fd;
+  if (rc.data_bitrate_bit_s) h.opt.data_bitrate_bit_s = *rc.data_bitrate_bit_s;
   h.opt.timing = h.timing == "realtime" ? Timing::realtime : Timing::lockstep;
   if (rc.scalar != "float" && rc.scalar != "double") {
     throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");

@@ -77,6 +77,21 @@ std::array<svfc::hal::CanFrame, 3> SensorNode::frames(const State& x) {
   return f;
 }
 
+svfc::hal::CanFrame SensorNode::fd_frame(const State& x) {
+  SensorSample s = sample_of(x, seq_);
+  if (noisy_) noise_.apply(s);
+  svfc::hal::CanFrame f{};
+  const can::SensorSampleFd m{s.attitude, s.rates, s.velocity};
+  (void)can::encode(m, counter_, f);  // cannot fail, as in frames()
+  can::SensorSampleFd d{};
+  std::uint8_t c = 0;
+  (void)can::decode(f, d, c);
+  decoded_ = {d.attitude, d.rates, d.velocity};
+  counter_ = static_cast<std::uint8_t>((counter_ + 1U) & 0x0FU);
+  ++seq_;
+  return f;
+}
+
 Vec5 quantized_command(const Vec5& u) {
   Vec5 out = u;
   for (std::uint8_t i = 0; i < 5; ++i) {

@@ -11,11 +11,13 @@
 namespace svsim {
 
 void TrafficMeter::record(const svfc::hal::CanFrame& f, FrameKind kind) {
-  const std::uint32_t b = classic_frame_bits(f);
+  const WireBits w = wire_bits(f);
+  if (f.fd) ++fd_frames_;
   for (PerId* p : {&by_id_[f.id], &by_kind_[kind]}) {
     ++p->frames;
     p->payload_bytes += f.len;
-    p->bits += b;
+    p->bits += w.total;
+    p->data_phase_bits += w.data_phase;
   }
   if (!f.extended && svfc::hal::can::is_actuator_id(f.id)) {
     const std::size_t i = f.id - svfc::hal::can::kActuatorBaseId;
@@ -31,11 +33,32 @@ void TrafficMeter::record_baseline(const svfc::hal::CanFrame& f) {
     ++baseline_by_actuator_[f.id - svfc::hal::can::kActuatorBaseId];
 }
 
-std::string TrafficMeter::table(double duration_s, double bitrate) const {
+double TrafficMeter::load_percent(std::uint64_t bits, std::uint64_t data_phase_bits, double duration_s, double bitrate,
+                                  double data_bitrate) const {
+  if (fd_frames_ == 0) {
+    const double capacity = duration_s * bitrate;
+    return capacity > 0 ? 100.0 * static_cast<double>(bits) / capacity : 0.0;
+  }
+  const double t =
+      static_cast<double>(bits - data_phase_bits) / bitrate + static_cast<double>(data_phase_bits) / data_bitrate;
+  return duration_s > 0 ? 100.0 * t / duration_s : 0.0;
+}
+
+double TrafficMeter::wire_time_s(FrameKind k, double bitrate, double data_bitrate) const {
+  return static_cast<double>(bits(k) - data_phase_bits(k)) / bitrate +
+         static_cast<double>(data_phase_bits(k)) / data_bitrate;
+}
+
+std::string TrafficMeter::table(double duration_s, double bitrate, double data_bitrate) const {
   static constexpr const char* kNames[kActuators] = {"cav", "fin1", "fin2", "fin3", "fin4"};
   const std::uint64_t act = frames(FrameKind::actuator), keep = frames(FrameKind::keepalive);
   const double act_bits = static_cast<double>(bits(FrameKind::actuator) + bits(FrameKind::keepalive));
   const double capacity = duration_s * bitrate;
+  const auto load = [&](FrameKind k) {
+    return load_percent(bits(k), data_phase_bits(k), duration_s, bitrate, data_bitrate);
+  };
+  std::uint64_t all_data = 0;
+  for (const auto& [k, v] : by_kind_) all_data += v.data_phase_bits;
   const double base_frames = static_cast<double>(baseline_frames_ > 0 ? baseline_frames_ : 1);
   const double base_bits = static_cast<double>(baseline_bits_ > 0 ? baseline_bits_ : 1);
   std::ostringstream tx;
@@ -52,11 +75,14 @@ std::string TrafficMeter::table(double duration_s, double bitrate) const {
   tx << " (triggered+keepalive)\n"
      << "    actuator bus load   " << 100.0 * act_bits / capacity << " % (baseline "
      << 100.0 * static_cast<double>(baseline_bits_) / capacity << " %); total bus load "
-     << 100.0 * static_cast<double>(total_bits()) / capacity << " % incl. " << frames(FrameKind::sensor)
-     << " sensor and " << frames(FrameKind::status) << " status frames\n";
+     << load_percent(total_bits(), all_data, duration_s, bitrate, data_bitrate) << " % incl. "
+     << frames(FrameKind::sensor) << " sensor and " << frames(FrameKind::status) << " status frames\n";
   if (const std::uint64_t fb = frames(FrameKind::feedback); fb > 0) {
-    tx << "    actuator feedback   " << fb << " position reports, bus load "
-       << 100.0 * static_cast<double>(bits(FrameKind::feedback)) / capacity << " %\n";
+    tx << "    actuator feedback   " << fb << " position reports, bus load " << load(FrameKind::feedback) << " %\n";
+  }
+  if (fd_frames_ > 0) {
+    tx << "    CAN FD              " << fd_frames_ << " FD frames (data phase " << data_bitrate / 1e3
+       << " kbit/s); sensor bus load " << load(FrameKind::sensor) << " %\n";
   }
   return tx.str();
 }
@@ -69,13 +95,17 @@ std::uint64_t TrafficMeter::bits(FrameKind k) const {
   const auto it = by_kind_.find(k);
   return it == by_kind_.end() ? 0 : it->second.bits;
 }
+std::uint64_t TrafficMeter::data_phase_bits(FrameKind k) const {
+  const auto it = by_kind_.find(k);
+  return it == by_kind_.end() ? 0 : it->second.data_phase_bits;
+}
 std::uint64_t TrafficMeter::total_bits() const {
   std::uint64_t n = 0;
   for (const auto& [k, v] : by_kind_) n += v.bits;
   return n;
 }
 
-nlohmann::json TrafficMeter::json(double duration_s, double bitrate) const {
+nlohmann::json TrafficMeter::json(double duration_s, double bitrate, double data_bitrate) const {
   const auto pct = [](double a, double b) { return b > 0 ? 100.0 * a / b : 0.0; };
   const std::uint64_t act = frames(FrameKind::actuator), keep = frames(FrameKind::keepalive);
   const std::uint64_t act_bits = bits(FrameKind::actuator) + bits(FrameKind::keepalive);
@@ -115,7 +145,7 @@ nlohmann::json TrafficMeter::json(double duration_s, double bitrate) const {
         {"status", bits(FrameKind::status)},
         {"injected", bits(FrameKind::injected)},
         {"total", total_bits()}}},
-      {"bus_load_percent", pct(static_cast<double>(total_bits()), capacity)},
+      {"bus_load_percent", load_percent(total_bits(), 0, duration_s, bitrate, data_bitrate)},
       {"actuator_bus_load_percent", pct(static_cast<double>(act_bits), capacity)},
       {"periodic_baseline",
        {{"actuator_frames", baseline_frames_},
@@ -134,6 +164,21 @@ nlohmann::json TrafficMeter::json(double duration_s, double bitrate) const {
     out["feedback_frames"] = fb;
     out["bits"]["feedback"] = bits(FrameKind::feedback);
     out["feedback_bus_load_percent"] = pct(static_cast<double>(bits(FrameKind::feedback)), capacity);
+  }
+  // CAN FD only when there are FD frames: the loads by time on the wire, the data phase at its own rate.
+  if (fd_frames_ > 0) {
+    std::uint64_t all_data = 0;
+    for (const auto& [k, v] : by_kind_) all_data += v.data_phase_bits;
+    out["data_bitrate_bit_s"] = data_bitrate;
+    out["fd_frames"] = fd_frames_;
+    out["bits"]["data_phase"] = all_data;
+    out["bus_load_percent"] = load_percent(total_bits(), all_data, duration_s, bitrate, data_bitrate);
+    out["sensor_bus_load_percent"] =
+        load_percent(bits(FrameKind::sensor), data_phase_bits(FrameKind::sensor), duration_s, bitrate, data_bitrate);
+    if (frames(FrameKind::feedback) > 0) {
+      out["feedback_bus_load_percent"] = load_percent(bits(FrameKind::feedback), data_phase_bits(FrameKind::feedback),
+                                                      duration_s, bitrate, data_bitrate);
+    }
   }
   return out;
 }

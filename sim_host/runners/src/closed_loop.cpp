@@ -131,9 +131,15 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
       (void)sim_bus->send(reports[i]);
       meter.record(reports[i], FrameKind::feedback);
     }
-    for (const svfc::hal::CanFrame& f : sensor.frames(loop.state())) {
+    if (opt.can_fd) {
+      const svfc::hal::CanFrame f = sensor.fd_frame(loop.state());
       (void)sim_bus->send(f);
       meter.record(f, FrameKind::sensor);
+    } else {
+      for (const svfc::hal::CanFrame& f : sensor.frames(loop.state())) {
+        (void)sim_bus->send(f);
+        meter.record(f, FrameKind::sensor);
+      }
     }
     if (node.poll_bus()) node.stamp_sample(static_cast<std::uint64_t>(k));
     const svfc::app::StepOutcome out = node.step(static_cast<std::uint64_t>(k));
@@ -165,7 +171,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   }
   RunSummary s = summary.finish();
   const double duration = static_cast<double>(loop.steps()) * loop.dt();
-  s.extra["can"] = meter.json(duration, opt.bitrate_bit_s);
+  s.extra["can"] = meter.json(duration, opt.bitrate_bit_s, opt.data_bitrate_bit_s);
   s.extra["can"]["mode"] = "in-process bus (svsim run --codec)";
   const svfc::app::NodeCounters& nc = node.counters();
   s.extra["can"]["firmware"] = {{"events", nc.events},
@@ -182,8 +188,9 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
                                       {"keepalives", nodes.counters().keepalives},
                                       {"timeouts_to_neutral", nodes.counters().timeouts}};
   std::ostringstream tx;
-  tx << "  CAN traffic (in-process bus, " << opt.bitrate_bit_s / 1e3 << " kbit/s nominal)\n"
-     << meter.table(duration, opt.bitrate_bit_s);
+  tx << "  CAN traffic (in-process bus, " << opt.bitrate_bit_s / 1e3 << " kbit/s nominal"
+     << (opt.can_fd ? ", CAN FD" : "") << ")\n"
+     << meter.table(duration, opt.bitrate_bit_s, opt.data_bitrate_bit_s);
   s.extra_text = tx.str();
   return s;
 }

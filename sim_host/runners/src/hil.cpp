@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -50,15 +51,16 @@ std::string default_firmware() {
   return "svfc";
 }
 
-void open_bus(svfc::hal::SocketCanBus& bus, const std::string& ifname) {
+void open_bus(svfc::hal::SocketCanBus& bus, const std::string& ifname, bool can_fd) {
   int err = 0;
-  const svfc::Status s = bus.open(ifname.c_str(), &err);
+  const svfc::Status s = bus.open(ifname.c_str(), &err, can_fd);
   if (s == svfc::Status::ok) return;
   std::string hint;
   if (s == svfc::Status::interface_down) {
     hint = "; create it with `ip link add dev " + ifname + " type vcan && ip link set up " + ifname + "`";
   }
   if (s == svfc::Status::not_supported) hint = "; this kernel has no SocketCAN: run through scripts/vcan-vm.sh";
+  if (can_fd && err == EPROTONOSUPPORT) hint = "; --can-fd needs the CAN FD MTU: `ip link set " + ifname + " mtu 72`";
   throw BusError("cannot open CAN interface '" + ifname + "': " + svfc::to_string(s) + " (" + std::strerror(err) + ")" +
                  hint);
 }
@@ -150,8 +152,8 @@ class HilSession {
         faults_(opt.faults, opt.fault_seed, loop_.dt()),
         reference_(cfg.firmware.reference),
         summary_(sc.name, loop_.dt()) {
-    open_bus(bus_, opt.ifname);
-    if (opt.inject_every_steps > 0 || has_babble()) open_bus(injector_, opt.ifname);
+    open_bus(bus_, opt.ifname, opt.can_fd);
+    if (opt.inject_every_steps > 0 || has_babble()) open_bus(injector_, opt.ifname, opt.can_fd);
     epoch_ = std::floor(wall_s());
     if (!opt.candump_path.empty()) {
       log_ = std::make_unique<CandumpLog>(opt.candump_path, opt.ifname, epoch_);
@@ -178,6 +180,7 @@ class HilSession {
                                   "--grace",
                                   number_text(opt_.grace_s)};
     if (opt_.timing == Timing::realtime) args.insert(args.end(), {"--report", report_path_});
+    if (opt_.can_fd) args.emplace_back("--can-fd");
     for (const std::string& a : firmware_assignments(cfg_)) args.insert(args.end(), {"--set", a});
     args.insert(args.end(), opt_.firmware_args.begin(), opt_.firmware_args.end());
     FirmwareProcess fw(args, opt_.timing == Timing::lockstep);
@@ -219,12 +222,20 @@ class HilSession {
     const std::size_t nr =
         nodes_.feedback(k, loop_.feedback_steps(), loop_.position_rad(), loop_.at_travel(), reports_, dead);
     for (std::size_t i = 0; i < nr; ++i) faults_.process(0, reports_[i], k, out_);
-    const std::array<CanFrame, 3> frames = sensor_.frames(loop_.state());
-    acc_.sensor_generated += frames.size();
-    if (faults_.sensor_silent(k)) {
-      acc_.sensor_silenced += frames.size();
+    // The sample: three classic frames, or one SENS_SAMPLE_FD frame on a CAN FD bus.
+    std::array<CanFrame, 3> frames{};
+    std::size_t nf = frames.size();
+    if (opt_.can_fd) {
+      frames[0] = sensor_.fd_frame(loop_.state());
+      nf = 1;
     } else {
-      for (const CanFrame& f : frames) faults_.process(0, f, k, out_);
+      frames = sensor_.frames(loop_.state());
+    }
+    acc_.sensor_generated += nf;
+    if (faults_.sensor_silent(k)) {
+      acc_.sensor_silenced += nf;
+    } else {
+      for (std::size_t i = 0; i < nf; ++i) faults_.process(0, frames[i], k, out_);
     }
     faults_.release(0, k, out_);
     for (const CanFrame& f : out_) {
@@ -485,7 +496,7 @@ class HilSession {
     nlohmann::json fault_specs = nlohmann::json::array();
     for (const FaultSpec& f : opt_.faults) fault_specs.push_back(f.text);
     const double steps_per_s = wall_s_ > 0 ? static_cast<double>(steps) / wall_s_ : 0.0;
-    nlohmann::json can = meter_.json(duration, opt_.bitrate_bit_s);
+    nlohmann::json can = meter_.json(duration, opt_.bitrate_bit_s, opt_.data_bitrate_bit_s);
     can["mode"] = opt_.timing == Timing::lockstep ? "lockstep" : "realtime";
     can["interface"] = opt_.ifname;
     can["injected_malformed"] = acc_.malformed_sent;
@@ -538,10 +549,10 @@ class HilSession {
     tx.setf(std::ios::fixed);
     tx.precision(2);
     tx << "  CAN traffic on " << opt_.ifname << " (" << (opt_.timing == Timing::lockstep ? "lockstep" : "realtime")
-       << ", " << opt_.bitrate_bit_s / 1e3 << " kbit/s nominal)\n"
-       << meter_.table(duration, opt_.bitrate_bit_s) << "    foreign frames      " << acc_.foreign_sent << " ("
-       << acc_.malformed_sent << " malformed); rejected by the actuator nodes " << nc.rejects.total()
-       << ", by the firmware " << acc_.firmware_rejected_last_ack << "\n";
+       << ", " << opt_.bitrate_bit_s / 1e3 << " kbit/s nominal" << (opt_.can_fd ? ", CAN FD" : "") << ")\n"
+       << meter_.table(duration, opt_.bitrate_bit_s, opt_.data_bitrate_bit_s) << "    foreign frames      "
+       << acc_.foreign_sent << " (" << acc_.malformed_sent << " malformed); rejected by the actuator nodes "
+       << nc.rejects.total() << ", by the firmware " << acc_.firmware_rejected_last_ack << "\n";
     if (!faults_.empty()) {
       tx << "    faults              sensor lost " << fc.lost[0] << " of " << fc.offered[0] << ", firmware frames lost "
          << fc.lost[1] << " of " << fc.offered[1] << ", silenced " << acc_.sensor_silenced << ", babbled " << fc.babbled

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The firmware application layer, platform-independent: it connects the controller core to the bus.
-// Each control step: take the newest complete sensor sample from the bus, run Controller::step(), and put
+// Each control step: take the newest complete sensor sample from the bus (three classic frames with one alive
+// counter, or one SENS_SAMPLE_FD frame on a CAN FD bus; either is accepted), run Controller::step(), and put
 // actuator frames on the bus only when the event trigger fires, and then only to the actuators whose
 // quantised command moved by at least deadband_lsb since the last frame they got; plus, per actuator, a
 // keepalive (its held command, flagged) when that actuator has been silent for keepalive_steps, and a status
@@ -154,6 +155,8 @@ template <typename T> class ControlNode {
     } else if (f.id == kSensorPsiVelocityId && !f.extended) {
       s = decode(f, vel, ctr);
       i = 2;
+    } else if (f.id == kSensorSampleFdId && !f.extended) {
+      return on_sample_fd(f);
     } else if (is_feedback_id(f.id) && !f.extended) {
       on_feedback(f);
       return false;
@@ -179,14 +182,7 @@ template <typename T> class ControlNode {
     ctr_[i] = ctr;
     got_[i] = true;
     if (got_[0] && got_[1] && got_[2] && ctr_[0] == ctr_[1] && ctr_[1] == ctr_[2]) {
-      sample_.euler_rad = core::Vec3<T>(T(att_.phi_rad), T(att_.theta_rad), T(vel_.psi_rad));
-      sample_.omega_body_rad_s = core::Vec3<T>(T(rate_.p_rad_s), T(rate_.q_rad_s), T(rate_.r_rad_s));
-      sample_.v_body_m_s = T(vel_.v_m_s);
-      sample_.w_body_m_s = T(vel_.w_m_s);
-      sample_seq_ = att_.sample_seq;
-      have_sample_ = true;
-      got_[0] = got_[1] = got_[2] = false;
-      ++counters_.samples;
+      complete_sample();
       return true;
     }
     return false;
@@ -320,6 +316,41 @@ template <typename T> class ControlNode {
     force_all_ = false;
   }
 
+  /// The sample in one CAN FD frame (SENS_SAMPLE_FD): the same checks as the three classic frames (codec,
+  /// wrapped angles, its own alive counter), and a valid frame is a complete sample. O(len).
+  bool on_sample_fd(const hal::CanFrame& f) noexcept {
+    hal::can::SensorSampleFd m{};
+    std::uint8_t ctr = 0;
+    Status s = hal::can::decode(f, m, ctr);
+    if (s == Status::ok &&
+        !(within_pi(m.attitude.phi_rad) && within_pi(m.attitude.theta_rad) && within_pi(m.velocity.psi_rad))) {
+      s = Status::out_of_range;
+    }
+    if (s == Status::ok) s = seq_fd_.check(ctr);
+    if (s != Status::ok) {
+      (void)counters_.rejects.add(s);
+      return false;
+    }
+    seq_fd_.commit(ctr);
+    att_ = m.attitude;
+    rate_ = m.rates;
+    vel_ = m.velocity;
+    complete_sample();
+    return true;
+  }
+
+  /// att_, rate_ and vel_ hold one whole sample: it becomes the measurement of the next step.
+  void complete_sample() noexcept {
+    sample_.euler_rad = core::Vec3<T>(T(att_.phi_rad), T(att_.theta_rad), T(vel_.psi_rad));
+    sample_.omega_body_rad_s = core::Vec3<T>(T(rate_.p_rad_s), T(rate_.q_rad_s), T(rate_.r_rad_s));
+    sample_.v_body_m_s = T(vel_.v_m_s);
+    sample_.w_body_m_s = T(vel_.w_m_s);
+    sample_seq_ = att_.sample_seq;
+    have_sample_ = true;
+    got_[0] = got_[1] = got_[2] = false;
+    ++counters_.samples;
+  }
+
   /// A position report (ACT_FB): validate, count, keep the deflection for the next step. O(1).
   void on_feedback(const hal::CanFrame& f) noexcept {
     hal::can::ActuatorFeedback fb{};
@@ -416,6 +447,7 @@ template <typename T> class ControlNode {
   hal::can::SensorRates rate_{};
   hal::can::SensorPsiVelocity vel_{};
   hal::can::SequenceCheck seq_[3]{};
+  hal::can::SequenceCheck seq_fd_{};  ///< SENS_SAMPLE_FD's alive counter.
   std::uint8_t ctr_[3]{};
   bool got_[3]{};
   core::Measurement<T> sample_{};

@@ -63,6 +63,9 @@ class SensorNode {
   explicit SensorNode(const SensorConfig& c) : noise_(c), noisy_(c.noisy()) {}
   /// The frames of the sample of state x; all three carry the same alive counter.
   [[nodiscard]] std::array<svfc::hal::CanFrame, 3> frames(const State& x);
+  /// The sample of state x as one SENS_SAMPLE_FD frame (CAN FD, BRS): the same values as frames() would
+  /// carry, the same counter and sequence progression. A node sends one format for its whole life.
+  [[nodiscard]] svfc::hal::CanFrame fd_frame(const State& x);
   /// The decoded form of the last frames(): bit-identical to what a receiver decodes.
   [[nodiscard]] const SensorSample& last_decoded() const { return decoded_; }
   [[nodiscard]] std::uint16_t seq() const { return seq_; }

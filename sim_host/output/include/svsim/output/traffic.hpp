@@ -19,6 +19,10 @@ namespace svsim {
 /// the actuator nodes' position reports (ACT_FB, only with actuator.feedback_ms > 0).
 enum class FrameKind { sensor, actuator, keepalive, status, injected, feedback };
 
+/// Frames are counted as they are sent, classic or CAN FD (by `f.fd`), with exact wire bits (wire_bits.hpp).
+/// The bus load is the time on the wire over the run's duration: bits at the nominal bit rate, and an FD
+/// frame's data phase (with BRS) at the data bit rate. A run without FD frames reports exactly what it always
+/// has (no FD keys, the same figures to the last digit).
 class TrafficMeter {
  public:
   void record(const svfc::hal::CanFrame& f, FrameKind kind);
@@ -26,20 +30,31 @@ class TrafficMeter {
   void record_baseline(const svfc::hal::CanFrame& f);
   /// The `can` member of summary.json: frames, payload bytes and bits per ID and per kind, bus load at the
   /// nominal bitrate, the periodic baseline and the reduction against it.
-  [[nodiscard]] nlohmann::json json(double duration_s, double bitrate_bit_s) const;
+  /// With FD frames also `data_bitrate_bit_s`, `fd_frames`, `bits.data_phase` and `sensor_bus_load_percent`.
+  [[nodiscard]] nlohmann::json json(double duration_s, double bitrate_bit_s, double data_bitrate_bit_s = 5e6) const;
   /// Lines for the printed table: actuator frames (triggered, keepalive, per actuator, against the periodic
   /// baseline), the actuator and the total bus load.
-  [[nodiscard]] std::string table(double duration_s, double bitrate_bit_s) const;
+  [[nodiscard]] std::string table(double duration_s, double bitrate_bit_s, double data_bitrate_bit_s = 5e6) const;
   [[nodiscard]] std::uint64_t frames(FrameKind k) const;
   [[nodiscard]] std::uint64_t bits(FrameKind k) const;
   [[nodiscard]] std::uint64_t total_bits() const;
+  /// CAN FD frames recorded (every kind); 0 on a classic bus.
+  [[nodiscard]] std::uint64_t fd_frames() const { return fd_frames_; }
+  /// Seconds the frames of kind k took on the wire.
+  [[nodiscard]] double wire_time_s(FrameKind k, double bitrate_bit_s, double data_bitrate_bit_s) const;
   [[nodiscard]] std::uint64_t baseline_frames() const { return baseline_frames_; }
   [[nodiscard]] std::uint64_t baseline_bits() const { return baseline_bits_; }
 
  private:
   struct PerId {
     std::uint64_t frames = 0, payload_bytes = 0, bits = 0;
+    std::uint64_t data_phase_bits = 0;  ///< Of `bits`, those at the data bit rate (CAN FD with BRS).
   };
+  /// Percent of the duration the given bits occupy (the classic formula when there are no FD frames).
+  [[nodiscard]] double load_percent(std::uint64_t bits, std::uint64_t data_phase_bits, double duration_s,
+                                    double bitrate_bit_s, double data_bitrate_bit_s) const;
+  [[nodiscard]] std::uint64_t data_phase_bits(FrameKind k) const;
+  std::uint64_t fd_frames_ = 0;
   std::map<std::uint32_t, PerId> by_id_;
   std::map<FrameKind, PerId> by_kind_;
   std::uint64_t baseline_frames_ = 0, baseline_bits_ = 0;

@@ -23,6 +23,9 @@ struct ClosedLoopOptions {
   bool codec = false;
   ActuatorNodeConfig actuator_nodes{};  ///< The emulated actuator nodes (codec runs).
   double bitrate_bit_s = 1e6;           ///< Nominal bitrate for the bus load of codec runs, bit/s.
+  /// A CAN FD bus (codec runs): the sensor sample as one SENS_SAMPLE_FD frame with BRS (protocol.hpp).
+  bool can_fd = false;
+  double data_bitrate_bit_s = 5e6;  ///< CAN FD data-phase bit rate for the bus load, bit/s.
 };
 
 /// Called once per control step, in order.

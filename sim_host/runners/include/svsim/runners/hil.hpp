@@ -27,6 +27,10 @@ struct HilOptions {
   double duration_s = 10.0;
   std::string scalar = "double";
   double bitrate_bit_s = 1e6;
+  /// A CAN FD bus: both sockets with CAN FD frames (the interface needs the FD MTU), the sensor sample as one
+  /// SENS_SAMPLE_FD frame, svfc started with --can-fd.
+  bool can_fd = false;
+  double data_bitrate_bit_s = 5e6;  ///< CAN FD data-phase bit rate for the bus load, bit/s.
   ActuatorNodeConfig actuator_nodes{};
   long inject_every_steps = 0;    ///< One malformed frame every N steps (0: none), kinds in turn.
   std::vector<FaultSpec> faults;  ///< Fault injection between the nodes and the bus.

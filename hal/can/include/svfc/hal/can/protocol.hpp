@@ -16,6 +16,10 @@
 // | 0x111       | SENS_RATES         | 8   | p 16|16, q 32|16, r 48|16, LSB 1e-3 rad/s, +-32.767 rad/s        |
 // | 0x112       | SENS_PSI_VELOCITY  | 8   | psi 16|20, LSB 1e-5 rad, +-5.24287 rad; v 36|14, w 50|14,        |
 // |             |                    |     | LSB 1e-2 m/s, +-81.91 m/s                                       |
+// | 0x113       | SENS_SAMPLE_FD     | 20  | CAN FD (BRS) only, the whole sample in one frame (--can-fd):     |
+// |             |                    |     | phi 16|20, theta 36|20, psi 56|20 (1e-5 rad); p 76|16, q 92|16,  |
+// |             |                    |     | r 108|16 (1e-3 rad/s); v 124|14, w 138|14 (1e-2 m/s);            |
+// |             |                    |     | sample_seq 152|8 unsigned                                       |
 // | 0x1F0       | FC_STATUS          | 8   | status u8, mode u8, events u16, rx_rejected u16                 |
 // The most negative raw value of a signed field (0x8000 for 16 bits, -2^23 for 24, -2^19 for 20, -2^13 for 14) is "not
 // available" and always rejected. Actuator flag bit 4: keepalive (a repeat of the held command, not a new
@@ -31,6 +35,10 @@
 // the velocities. The commands' LSB feeds the trigger too (through the plant: 1 mrad of fin is a sizeable
 // moment), so deflections have 1e-5 rad in 24 bits. The three sensor frames of one sample carry the same alive counter;
 // that is how a receiver groups them.
+// On a CAN FD bus (--can-fd) the sensor node sends the sample as one SENS_SAMPLE_FD frame instead of the three
+// (same fields, same resolution: a sample decodes to exactly the same values, so an FD run's trace is the
+// classic run's); the commands, reports and status stay classic frames (a CAN FD bus carries both formats,
+// and at 4-8 bytes the arbitration phase dominates their time on the wire).
 #pragma once
 
 #include <cstdint>
@@ -46,10 +54,12 @@ inline constexpr std::uint32_t kFeedbackBaseId = 0x0B0;
 inline constexpr std::uint32_t kSensorAttitudeId = 0x110;
 inline constexpr std::uint32_t kSensorRatesId = 0x111;
 inline constexpr std::uint32_t kSensorPsiVelocityId = 0x112;
+inline constexpr std::uint32_t kSensorSampleFdId = 0x113;
 inline constexpr std::uint32_t kFirmwareStatusId = 0x1F0;
 
 inline constexpr std::uint8_t kActuatorLen = 5;
 inline constexpr std::uint8_t kSensorLen = 8;
+inline constexpr std::uint8_t kSensorSampleFdLen = 20;
 inline constexpr std::uint8_t kStatusLen = 8;
 
 inline constexpr double kDeflectionLsbRad = 1e-5;
@@ -77,6 +87,7 @@ inline constexpr std::uint8_t kFlagTimedOut = 0x2;   ///< Actuator feedback: gon
 
 static_assert(kActuatorBaseId + kActuatorCount - 1 < kFeedbackBaseId, "commands must win arbitration");
 static_assert(kFeedbackBaseId + kActuatorCount - 1 < kSensorAttitudeId, "feedback leaves before a sample");
+static_assert(kSensorSampleFdId > kSensorPsiVelocityId && kSensorSampleFdId < kFirmwareStatusId, "sample IDs together");
 static_assert(kFirmwareStatusId <= kMaxStandardId, "11-bit IDs");
 
 [[nodiscard]] constexpr bool is_actuator_id(std::uint32_t id) noexcept {
@@ -116,6 +127,13 @@ struct SensorPsiVelocity {
   double psi_rad = 0.0, v_m_s = 0.0, w_m_s = 0.0;
   bool saturated = false;
 };
+/// SENS_SAMPLE_FD: the three parts of a sample in one CAN FD frame. One saturated flag for the frame: decode
+/// sets it on all three parts; encode ignores the parts' flags (it flags what it saturates).
+struct SensorSampleFd {
+  SensorAttitude attitude;
+  SensorRates rates;
+  SensorPsiVelocity velocity;
+};
 /// FC_STATUS.Mode bits: 0 trigger enabled, 1 sample stale, 2 command held (last status not ok), 3-4 the
 /// node's mode (0 normal, 1 degraded, 2 failsafe).
 inline constexpr unsigned kModeTriggerEnabled = 0x01U;
@@ -145,11 +163,14 @@ struct FirmwareStatus {
 [[nodiscard]] Status encode(const SensorAttitude& m, std::uint8_t counter, CanFrame& out) noexcept;
 [[nodiscard]] Status encode(const SensorRates& m, std::uint8_t counter, CanFrame& out) noexcept;
 [[nodiscard]] Status encode(const SensorPsiVelocity& m, std::uint8_t counter, CanFrame& out) noexcept;
+/// A CAN FD frame with BRS set; values as the three classic encoders (saturated and flagged, non-finite refused).
+[[nodiscard]] Status encode(const SensorSampleFd& m, std::uint8_t counter, CanFrame& out) noexcept;
 [[nodiscard]] Status encode(const FirmwareStatus& m, std::uint8_t counter, CanFrame& out) noexcept;
 
 // Decoders: on success fill `m` and `counter`; on failure `m` is untouched and the Status says exactly why,
-// checked in this order: bad_format (error frame, extended ID, remote request, CAN FD, or the FD-only BRS or
-// ESI flag on a classic frame), unknown_id,
+// checked in this order: bad_format (error frame, extended ID, remote request, a frame in the other format --
+// CAN FD for every frame but SENS_SAMPLE_FD, classic for it -- or the FD-only BRS or ESI flag on a classic
+// frame; BRS and ESI are the sender's business on an FD frame), unknown_id,
 // bad_length, bad_crc, reserved_bits (a flag bit the frame does not define is set), then the values:
 // value_not_available (raw 0x8000), out_of_range (FC_STATUS: a status byte that is no svfc::Status).
 // The alive counter is the receiver's to check (SequenceCheck). O(len).
@@ -158,6 +179,7 @@ struct FirmwareStatus {
 [[nodiscard]] Status decode(const CanFrame& f, SensorAttitude& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorRates& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorPsiVelocity& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, SensorSampleFd& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, FirmwareStatus& m, std::uint8_t& counter) noexcept;
 
 /// The CRC byte a frame must carry (over data ID and bytes 1..len-1; len is capped at 64).
