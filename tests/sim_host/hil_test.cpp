@@ -140,6 +140,36 @@ TEST(Hil, ActuatorFeedbackOverTheBusMatchesTheInProcessRun) {
   EXPECT_TRUE(std::regex_search(slurp(h + "/candump.log"), std::regex(R"(\) vcan0 0B[0-4]#[0-9A-F]{10}\n)")));
 }
 
+TEST(Hil, EveryTrafficOptionOverTheBusMatchesTheInProcessRun) {
+  REQUIRE_VCAN();
+  // The traffic options reach svfc as keys and change what goes on the bus; for each, the lockstep run over
+  // vcan must be the in-process codec run, byte for byte: the actuator-space trigger with a 10 LSB deadband,
+  // the effect-space trigger with a 30 LSB deadband on a CAN FD bus, and the paper's trigger with no deadband
+  // (every actuator on every event). The flyable profile with the servo model, 0.3 s each.
+  const std::vector<std::vector<std::string>> variants{
+      {"--set", "trigger.space=actuator", "--set", "node.deadband_lsb=10"},
+      {"--set", "trigger.space=effect", "--set", "node.deadband_lsb=30", "--can-fd"},
+      {"--set", "trigger.space=tau", "--set", "node.deadband_lsb=0"}};
+  int n = 0;
+  for (const std::vector<std::string>& v : variants) {
+    const std::string h = dir("opt_h" + std::to_string(n)), c = dir("opt_c" + std::to_string(n));
+    ++n;
+    std::vector<std::string> hil{"svsim",      "hil",   "--scenario", "pitch-sine", "--profile",  "flyable",
+                                 "--actuator", "servo", "--duration", "0.3",        "--firmware", kFirmware,
+                                 "--out-dir",  h,       "--quiet"};
+    std::vector<std::string> run{"svsim",   "run",        "--codec", "--scenario", "pitch-sine", "--profile",
+                                 "flyable", "--actuator", "servo",   "--duration", "0.3",        "--out-dir",
+                                 c,         "--quiet"};
+    hil.insert(hil.end(), v.begin(), v.end());
+    run.insert(run.end(), v.begin(), v.end());
+    ASSERT_EQ(cli(hil), 0) << n;
+    ASSERT_EQ(cli(run), 0) << n;
+    EXPECT_TRUE(slurp(h + "/trace.csv") == slurp(c + "/trace.csv")) << "variant " << n << " differs over vcan";
+    const nlohmann::json sh = load(h + "/summary.json"), sc = load(c + "/summary.json");
+    EXPECT_EQ(sh["can"]["by_actuator"], sc["can"]["by_actuator"]) << n;
+  }
+}
+
 /// One line of a candump -l log, parsed here on its own terms (can-utils' format, not our writer's code):
 /// `(sec.usec) IFACE ID#DATA` or, CAN FD, `ID##FDATA` with F the flags nibble (1 = BRS).
 struct LoggedFrame {
