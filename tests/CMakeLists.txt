@@ -105,6 +105,11 @@ target_compile_definitions(svfc_cli_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:s
 add_dependencies(svfc_cli_tests svfc)
 
 # Dependencies point down: no include from a layer above (the link graph is checked at configure time).
+if(TARGET svfc_frame_campaign)
+  add_test(NAME frame_campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/frame_campaign_test.sh
+                                       $<TARGET_FILE:svfc_frame_campaign>)
+  set_tests_properties(frame_campaign PROPERTIES LABELS unit)
+endif()
 add_test(NAME layering_includes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh)
 set_tests_properties(layering_includes PROPERTIES LABELS unit)
 

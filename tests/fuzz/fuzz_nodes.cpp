@@ -136,7 +136,8 @@ class Run {
     if (can::is_actuator_id(f.id) && !f.error) {
       std::uint8_t c = 0;
       reason = can::decode(f, cmd, c);
-      if (reason == Status::ok && std::abs(cmd.deflection_rad) > cfg_.accept_limit_rad) reason = Status::out_of_range;
+      if (reason == Status::ok && std::abs(cmd.deflection_rad) > cfg_.accept_limit_rad[cmd.index])
+        reason = Status::out_of_range;
       if (reason == Status::ok) reason = seq_[cmd.index].check(c);
       if (reason == Status::ok) {
         seq_[cmd.index].commit(c);
@@ -167,7 +168,7 @@ class Run {
   void check_limits(const std::string& what) {
     for (Eigen::Index i = 0; i < 5; ++i) {
       const double u = nodes_.command_rad()(i);
-      FUZZ_CHECK(u == neutral_(i) || std::abs(u) <= cfg_.accept_limit_rad,
+      FUZZ_CHECK(u == neutral_(i) || std::abs(u) <= cfg_.accept_limit_rad[static_cast<std::size_t>(i)],
                  what + ": actuator " + std::to_string(i) + " at " + std::to_string(u) + " beyond the accept limit");
     }
   }
@@ -258,7 +259,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Input in(data, size);
   svsim::ActuatorNodeConfig cfg;
   const unsigned limit = in.u8();
-  cfg.accept_limit_rad = limit < 250 ? 0.01 + 0.01 * limit : limit < 253 ? 32.0 : 40.0;
+  cfg.accept_limit_rad.fill(limit < 250 ? 0.01 + 0.01 * limit : limit < 253 ? 32.0 : 40.0);
+  if ((limit & 1U) != 0) cfg.accept_limit_rad[1] = 0.436;  // per actuator: one fin at its travel
   cfg.timeout_s = 0.001 * (1U + in.u8());
   svsim::Vec5 neutral;
   for (Eigen::Index i = 0; i < 5; ++i) neutral(i) = 0.001 * static_cast<std::int8_t>(in.u8());

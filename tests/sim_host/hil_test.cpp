@@ -4,15 +4,20 @@
 // skip loudly, and scripts/test.sh never counts that as a pass (it runs them in the VM).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <chrono>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -223,26 +228,35 @@ TEST(Hil, CanFdLockstepMatchesTheInProcessFdRunAndItsLogReplays) {
   // a socket opened for FD frames receives exactly the logged frames, in order, FD flags and bytes included.
   const std::vector<LoggedFrame> logged = parse_candump(slurp(h + "/candump.log"));
   ASSERT_GT(logged.size(), 300u);
-  svfc::hal::SocketCanBus rx;
-  ASSERT_EQ(rx.open("vcan0", nullptr, true), svfc::Status::ok);
-  std::atomic<bool> done{false};
-  int rc = -1;
-  std::thread player([&] {
-    rc = std::system(("canplayer -t -g 1 -I " + h + "/candump.log").c_str());  // a frame per ms
-    done = true;
-  });
+  // The receiver: a raw CAN socket of this test's own (not the HAL under test) with a receive buffer large
+  // enough for the whole log (SO_RCVBUFFORCE: the VM runs as root), read after canplayer has finished, so
+  // that a slow or loaded machine cannot drop a frame on the receiving side.
+  const int sock = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  ASSERT_GE(sock, 0);
+  const int on = 1, big = 64 << 20;
+  ASSERT_EQ(::setsockopt(sock, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on), 0);
+  ASSERT_EQ(::setsockopt(sock, SOL_SOCKET, SO_RCVBUFFORCE, &big, sizeof big), 0);
+  ifreq ifr{};
+  std::strcpy(ifr.ifr_name, "vcan0");
+  ASSERT_EQ(::ioctl(sock, SIOCGIFINDEX, &ifr), 0);
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifr.ifr_ifindex;
+  ASSERT_EQ(::bind(sock, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  const int rc = std::system(("canplayer -t -I " + h + "/candump.log").c_str());
   std::vector<svfc::hal::CanFrame> got;
-  auto quiet_since = std::chrono::steady_clock::now();
-  while (!done || std::chrono::steady_clock::now() - quiet_since < std::chrono::milliseconds(500)) {
+  for (canfd_frame raw{};; raw = canfd_frame{}) {
+    const ssize_t n = ::recv(sock, &raw, sizeof raw, MSG_DONTWAIT);
+    if (n <= 0) break;
     svfc::hal::CanFrame f;
-    if (rx.receive(f) == svfc::Status::ok) {
-      got.push_back(f);
-      quiet_since = std::chrono::steady_clock::now();
-    } else {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
+    f.id = raw.can_id & CAN_SFF_MASK;
+    f.len = raw.len;
+    f.fd = n == static_cast<ssize_t>(CANFD_MTU);  // the read's size tells the format
+    f.brs = f.fd && (raw.flags & CANFD_BRS) != 0;
+    std::memcpy(f.data.data(), raw.data, raw.len);
+    got.push_back(f);
   }
-  player.join();
+  ::close(sock);
   ASSERT_EQ(rc, 0) << "canplayer failed (can-utils installed? scripts/setup.sh vm)";
   ASSERT_EQ(got.size(), logged.size());
   std::size_t fd_seen = 0;

@@ -26,7 +26,7 @@ svfc::hal::CanFrame cmd(std::uint8_t i, double v, std::uint8_t ctr, bool keepali
 TEST(ActuatorNodes, ApplyValidCommandsRejectTheRestAndTimeOutToNeutral) {
   ActuatorNodeConfig cfg;
   cfg.timeout_s = 0.1;
-  cfg.accept_limit_rad = 1.0;
+  cfg.accept_limit_rad.fill(1.0);
   const Vec5 neutral = (Vec5() << 0.01, 0, 0, 0, 0).finished();
   ActuatorNodes nodes(cfg, neutral);
   EXPECT_EQ(nodes.command_rad(), neutral);
@@ -94,6 +94,30 @@ TEST(ActuatorNodes, PositionReportsOnTheirPeriod) {
     ids.push_back(fb.index);
   }
   EXPECT_EQ(ids, (std::vector<int>{0, 1, 3, 4}));
+}
+
+TEST(ActuatorNodes, AcceptLimitIsEachActuatorsTravel) {
+  // The flyable travel (cavitator 0.349 rad, fins 0.436 rad): a command frame beyond an actuator's travel is
+  // out_of_range whoever sent it (issue 9: a random frame once took fin 1 to 31.7 rad); at the travel, and
+  // the half LSB (5e-6 rad) a clamped command may round past it, it is applied. An explicit lower limit stays.
+  ActuatorNodeConfig base;
+  base.accept_limit_rad[4] = 0.1;
+  const ActuatorNodeConfig cfg = with_travel_limits(base, {0.349, 0.436, 0.436, 0.436, 0.436});
+  EXPECT_DOUBLE_EQ(cfg.accept_limit_rad[0], 0.349005);
+  EXPECT_DOUBLE_EQ(cfg.accept_limit_rad[1], 0.436005);
+  EXPECT_DOUBLE_EQ(cfg.accept_limit_rad[4], 0.1);
+  ActuatorNodes nodes(cfg, Vec5::Zero());
+  EXPECT_EQ(nodes.handle(cmd(1, 0.436, 0), 0.0), ActuatorNodes::Outcome::accepted);
+  EXPECT_EQ(nodes.handle(cmd(1, 0.43601, 1), 0.0), ActuatorNodes::Outcome::rejected) << "one LSB past the travel";
+  EXPECT_EQ(nodes.handle(cmd(1, -0.43600, 1), 0.0), ActuatorNodes::Outcome::accepted);
+  EXPECT_EQ(nodes.handle(cmd(0, 0.35, 0), 0.0), ActuatorNodes::Outcome::rejected) << "the cavitator's travel";
+  EXPECT_EQ(nodes.handle(cmd(0, 0.349, 0), 0.0), ActuatorNodes::Outcome::accepted);
+  EXPECT_EQ(nodes.handle(cmd(4, 0.2, 0), 0.0), ActuatorNodes::Outcome::rejected);
+  EXPECT_EQ(nodes.handle(cmd(2, 31.7, 0), 0.0), ActuatorNodes::Outcome::rejected) << "the forged frame of issue 9";
+  EXPECT_EQ(nodes.counters().rejects.of(svfc::Status::out_of_range), 4u);
+  EXPECT_NEAR(nodes.command_rad()(1), -0.436, 1e-12);
+  EXPECT_NEAR(nodes.command_rad()(0), 0.349, 1e-12);
+  EXPECT_EQ(nodes.command_rad()(2), 0.0);
 }
 
 TEST(SensorNode, ThreeFramesShareTheCounterAndDecodeToTheQuantisedState) {

@@ -116,6 +116,13 @@ Vec5 quantized_feedback(const Vec5& u) {
   return out;
 }
 
+ActuatorNodeConfig with_travel_limits(ActuatorNodeConfig c, const std::array<double, 5>& travel_rad) {
+  for (std::size_t i = 0; i < 5; ++i) {
+    c.accept_limit_rad[i] = std::min(c.accept_limit_rad[i], travel_rad[i] + 0.5 * can::kDeflectionLsbRad);
+  }
+  return c;
+}
+
 ActuatorNodes::ActuatorNodes(const ActuatorNodeConfig& cfg, const Vec5& neutral_rad)
     : cfg_(cfg), neutral_(neutral_rad), command_(neutral_rad) {}
 
@@ -124,7 +131,8 @@ ActuatorNodes::Outcome ActuatorNodes::handle(const svfc::hal::CanFrame& f, doubl
   can::ActuatorCommand cmd;
   std::uint8_t ctr = 0;
   svfc::Status s = can::decode(f, cmd, ctr);
-  if (s == svfc::Status::ok && std::abs(cmd.deflection_rad) > cfg_.accept_limit_rad) s = svfc::Status::out_of_range;
+  if (s == svfc::Status::ok && !(std::abs(cmd.deflection_rad) <= cfg_.accept_limit_rad[cmd.index]))
+    s = svfc::Status::out_of_range;
   svfc::hal::can::SequenceCheck& seq = seq_[cmd.index];
   if (s == svfc::Status::ok) s = seq.check(ctr);
   if (s != svfc::Status::ok) {

@@ -114,7 +114,8 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   svfc::core::ReferenceGenerator<double> true_reference(cfg.firmware.reference);
   true_reference.set_table(cfg.firmware.table_rows.data(), cfg.firmware.table_rows.size());
   SensorNode sensor(cfg.sensor);
-  ActuatorNodes nodes(opt.actuator_nodes, cfg.actuators.neutral_rad);
+  ActuatorNodes nodes(with_travel_limits(opt.actuator_nodes, cfg.firmware.controller.limits.travel_rad),
+                      cfg.actuators.neutral_rad);
   SummaryBuilder summary(sc.name, loop.dt());
   summary.set_travel(loop.travel_rad());
   set_final_window(summary, opt.duration_s);

@@ -143,11 +143,11 @@ class HilSession {
  public:
   HilSession(const SimConfig& cfg, const Scenario& sc, const HilOptions& opt, const StepSink& sink)
       : cfg_(cfg),
-        sc_(sc),
         opt_(opt),
         sink_(sink),
         loop_(cfg, sc, opt.duration_s),
-        nodes_(opt.actuator_nodes, cfg.actuators.neutral_rad),
+        nodes_(with_travel_limits(opt.actuator_nodes, cfg.firmware.controller.limits.travel_rad),
+               cfg.actuators.neutral_rad),
         sensor_(cfg.sensor),
         faults_(opt.faults, opt.fault_seed, loop_.dt()),
         reference_(cfg.firmware.reference),
@@ -567,7 +567,6 @@ class HilSession {
   }
 
   const SimConfig& cfg_;
-  const Scenario& sc_;
   const HilOptions& opt_;
   const StepSink& sink_;
   svfc::hal::SocketCanBus bus_, injector_;

@@ -84,9 +84,17 @@ class SensorNode {
 [[nodiscard]] Vec5 quantized_feedback(const Vec5& position_rad);
 
 struct ActuatorNodeConfig {
-  double timeout_s = 0.15;         ///< No valid command or keepalive for this long: go to neutral.
-  double accept_limit_rad = 32.0;  ///< Commands beyond this are out of range and rejected.
+  double timeout_s = 0.15;  ///< No valid command or keepalive for this long: go to neutral.
+  /// Per actuator (0 cavitator, 1-4 fins): commands beyond this are out of range and rejected. The runners
+  /// set it to the configured travel (with_travel_limits), so a frame that would move a surface past its
+  /// travel is refused, whoever sent it.
+  std::array<double, 5> accept_limit_rad{32.0, 32.0, 32.0, 32.0, 32.0};
 };
+
+/// `c` with each accept limit lowered to that actuator's travel (limits.travel_rad, the travel the firmware
+/// commands within) plus half a command LSB (a command clamped to the travel is quantised to the nearest
+/// 1e-5 rad, so it may lie up to half an LSB beyond it). A genuine command is never refused by this.
+[[nodiscard]] ActuatorNodeConfig with_travel_limits(ActuatorNodeConfig c, const std::array<double, 5>& travel_rad);
 
 /// The control steps between two position reports of each actuator node (actuator.feedback_ms rounded to
 /// whole periods, at least 1); 0 when feedback_ms is 0 (no reports).
