@@ -92,6 +92,15 @@ svfc::hal::CanFrame SensorNode::fd_frame(const State& x) {
   return f;
 }
 
+std::size_t SensorNode::sample_frames(const State& x, bool can_fd, std::array<svfc::hal::CanFrame, 3>& out) {
+  if (can_fd) {
+    out[0] = fd_frame(x);
+    return 1;
+  }
+  out = frames(x);
+  return out.size();
+}
+
 Vec5 quantized_command(const Vec5& u) {
   Vec5 out = u;
   for (std::uint8_t i = 0; i < 5; ++i) {

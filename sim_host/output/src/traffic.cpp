@@ -39,14 +39,15 @@ double TrafficMeter::load_percent(std::uint64_t bits, std::uint64_t data_phase_b
     const double capacity = duration_s * bitrate;
     return capacity > 0 ? 100.0 * static_cast<double>(bits) / capacity : 0.0;
   }
-  const double t =
-      static_cast<double>(bits - data_phase_bits) / bitrate + static_cast<double>(data_phase_bits) / data_bitrate;
-  return duration_s > 0 ? 100.0 * t / duration_s : 0.0;
+  return duration_s > 0 ? 100.0 * seconds(bits, data_phase_bits, bitrate, data_bitrate) / duration_s : 0.0;
+}
+
+double TrafficMeter::seconds(std::uint64_t bits, std::uint64_t data_phase_bits, double bitrate, double data_bitrate) {
+  return static_cast<double>(bits - data_phase_bits) / bitrate + static_cast<double>(data_phase_bits) / data_bitrate;
 }
 
 double TrafficMeter::wire_time_s(FrameKind k, double bitrate, double data_bitrate) const {
-  return static_cast<double>(bits(k) - data_phase_bits(k)) / bitrate +
-         static_cast<double>(data_phase_bits(k)) / data_bitrate;
+  return seconds(bits(k), data_phase_bits(k), bitrate, data_bitrate);
 }
 
 std::string TrafficMeter::table(double duration_s, double bitrate, double data_bitrate) const {
@@ -57,8 +58,6 @@ std::string TrafficMeter::table(double duration_s, double bitrate, double data_b
   const auto load = [&](FrameKind k) {
     return load_percent(bits(k), data_phase_bits(k), duration_s, bitrate, data_bitrate);
   };
-  std::uint64_t all_data = 0;
-  for (const auto& [k, v] : by_kind_) all_data += v.data_phase_bits;
   const double base_frames = static_cast<double>(baseline_frames_ > 0 ? baseline_frames_ : 1);
   const double base_bits = static_cast<double>(baseline_bits_ > 0 ? baseline_bits_ : 1);
   std::ostringstream tx;
@@ -75,7 +74,7 @@ std::string TrafficMeter::table(double duration_s, double bitrate, double data_b
   tx << " (triggered+keepalive)\n"
      << "    actuator bus load   " << 100.0 * act_bits / capacity << " % (baseline "
      << 100.0 * static_cast<double>(baseline_bits_) / capacity << " %); total bus load "
-     << load_percent(total_bits(), all_data, duration_s, bitrate, data_bitrate) << " % incl. "
+     << load_percent(total_bits(), total_data_phase_bits(), duration_s, bitrate, data_bitrate) << " % incl. "
      << frames(FrameKind::sensor) << " sensor and " << frames(FrameKind::status) << " status frames\n";
   if (const std::uint64_t fb = frames(FrameKind::feedback); fb > 0) {
     tx << "    actuator feedback   " << fb << " position reports, bus load " << load(FrameKind::feedback) << " %\n";
@@ -98,6 +97,11 @@ std::uint64_t TrafficMeter::bits(FrameKind k) const {
 std::uint64_t TrafficMeter::data_phase_bits(FrameKind k) const {
   const auto it = by_kind_.find(k);
   return it == by_kind_.end() ? 0 : it->second.data_phase_bits;
+}
+std::uint64_t TrafficMeter::total_data_phase_bits() const {
+  std::uint64_t n = 0;
+  for (const auto& [k, v] : by_kind_) n += v.data_phase_bits;
+  return n;
 }
 std::uint64_t TrafficMeter::total_bits() const {
   std::uint64_t n = 0;
@@ -167,8 +171,7 @@ nlohmann::json TrafficMeter::json(double duration_s, double bitrate, double data
   }
   // CAN FD only when there are FD frames: the loads by time on the wire, the data phase at its own rate.
   if (fd_frames_ > 0) {
-    std::uint64_t all_data = 0;
-    for (const auto& [k, v] : by_kind_) all_data += v.data_phase_bits;
+    const std::uint64_t all_data = total_data_phase_bits();
     out["data_bitrate_bit_s"] = data_bitrate;
     out["fd_frames"] = fd_frames_;
     out["bits"]["data_phase"] = all_data;

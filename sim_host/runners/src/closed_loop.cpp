@@ -123,6 +123,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   TrafficMeter meter;
   std::uint8_t base_ctr[5]{};
   std::array<svfc::hal::CanFrame, 5> reports{};
+  std::array<svfc::hal::CanFrame, 3> sample{};
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
     // Position reports first: they leave before the sensor sample (protocol.hpp), so the node has them when
@@ -132,15 +133,10 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
       (void)sim_bus->send(reports[i]);
       meter.record(reports[i], FrameKind::feedback);
     }
-    if (opt.can_fd) {
-      const svfc::hal::CanFrame f = sensor.fd_frame(loop.state());
-      (void)sim_bus->send(f);
-      meter.record(f, FrameKind::sensor);
-    } else {
-      for (const svfc::hal::CanFrame& f : sensor.frames(loop.state())) {
-        (void)sim_bus->send(f);
-        meter.record(f, FrameKind::sensor);
-      }
+    const std::size_t ns = sensor.sample_frames(loop.state(), opt.can_fd, sample);
+    for (std::size_t i = 0; i < ns; ++i) {
+      (void)sim_bus->send(sample[i]);
+      meter.record(sample[i], FrameKind::sensor);
     }
     if (node.poll_bus()) node.stamp_sample(static_cast<std::uint64_t>(k));
     const svfc::app::StepOutcome out = node.step(static_cast<std::uint64_t>(k));

@@ -224,13 +224,7 @@ class HilSession {
     for (std::size_t i = 0; i < nr; ++i) faults_.process(0, reports_[i], k, out_);
     // The sample: three classic frames, or one SENS_SAMPLE_FD frame on a CAN FD bus.
     std::array<CanFrame, 3> frames{};
-    std::size_t nf = frames.size();
-    if (opt_.can_fd) {
-      frames[0] = sensor_.fd_frame(loop_.state());
-      nf = 1;
-    } else {
-      frames = sensor_.frames(loop_.state());
-    }
+    const std::size_t nf = sensor_.sample_frames(loop_.state(), opt_.can_fd, frames);
     acc_.sensor_generated += nf;
     if (faults_.sensor_silent(k)) {
       acc_.sensor_silenced += nf;

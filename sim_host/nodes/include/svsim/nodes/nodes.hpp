@@ -66,6 +66,9 @@ class SensorNode {
   /// The sample of state x as one SENS_SAMPLE_FD frame (CAN FD, BRS): the same values as frames() would
   /// carry, the same counter and sequence progression. A node sends one format for its whole life.
   [[nodiscard]] svfc::hal::CanFrame fd_frame(const State& x);
+  /// The sample of state x in the bus's format: fd_frame() in out[0] on a CAN FD bus, else frames(). Returns
+  /// the number of frames written (1 or 3).
+  std::size_t sample_frames(const State& x, bool can_fd, std::array<svfc::hal::CanFrame, 3>& out);
   /// The decoded form of the last frames(): bit-identical to what a receiver decodes.
   [[nodiscard]] const SensorSample& last_decoded() const { return decoded_; }
   [[nodiscard]] std::uint16_t seq() const { return seq_; }

@@ -54,6 +54,10 @@ class TrafficMeter {
   [[nodiscard]] double load_percent(std::uint64_t bits, std::uint64_t data_phase_bits, double duration_s,
                                     double bitrate_bit_s, double data_bitrate_bit_s) const;
   [[nodiscard]] std::uint64_t data_phase_bits(FrameKind k) const;
+  [[nodiscard]] std::uint64_t total_data_phase_bits() const;
+  /// Seconds on the wire of `bits`, of which `data_phase_bits` at the data bit rate.
+  [[nodiscard]] static double seconds(std::uint64_t bits, std::uint64_t data_phase_bits, double bitrate_bit_s,
+                                      double data_bitrate_bit_s);
   std::uint64_t fd_frames_ = 0;
   std::map<std::uint32_t, PerId> by_id_;
   std::map<FrameKind, PerId> by_kind_;
