@@ -27,4 +27,11 @@ endif()
 # SecOC-style authentication (AES-128-CMAC, freshness): its own folder and libraries (svfc::secoc,
 # svfc::secoc_keyfile on Linux); see hal/secoc/README.md.
 add_subdirectory(secoc)
+
+# The authenticated frame path of the protocol (can/secured.hpp): which frames carry a MAC, the sample
+# authenticator, the freshness sync over the bus and the SecuredBus decorator.
+add_library(svfc_can_secured STATIC can/src/secured.cpp)
+target_link_libraries(svfc_can_secured PUBLIC svfc::can_protocol svfc::secoc PRIVATE svfc_embedded_flags)
+svfc_warnings(svfc_can_secured)
+add_library(svfc::can_secured ALIAS svfc_can_secured)
 set(SVFC_SECOC_HAVE_MBEDTLS ${SVFC_SECOC_HAVE_MBEDTLS} PARENT_SCOPE)

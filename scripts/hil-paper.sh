@@ -4,8 +4,8 @@
 # a one-table digest:
 #   the paper's scenarios with the paper's controller and ideal actuators (the reproduction), and
 #   pitch-sine and pitch-sine-dist with the flyable profile and the servo model (travel, slew, 20 ms lag),
-# each with and without the event trigger; and paper-4.1 once more on a CAN FD bus (--can-fd), with the bus
-# loads of both. Extra arguments go to every svsim hil call.
+# each with and without the event trigger; paper-4.1 once more on a CAN FD bus (--can-fd), and both with
+# authenticated frames (--auth-key), with the bus loads of all four. Extra arguments go to every svsim hil call.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 svsim=build/host-release/sim_host/svsim
@@ -23,6 +23,16 @@ for c in "${cases[@]}"; do
 done
 echo "=== paper-4.1, paper profile, on a CAN FD bus (--can-fd: the sample as one 20-byte FD frame, 1/5 Mbit/s)"
 "$svsim" hil --scenario paper-4.1 --can-fd --out-dir out/hil-paper-4.1-can-fd "$@"
+# Authenticated frames (hal/can/secured.hpp): a fresh throw-away key and epoch files for this demonstration
+# (a vehicle keeps its own: scripts/auth-provision.sh), then paper-4.1 on classic CAN and on CAN FD.
+keys=out/auth-demo-keys
+rm -rf "$keys"
+bash scripts/auth-provision.sh "$keys" >/dev/null
+echo "=== paper-4.1, paper profile, authenticated frames (AES-128-CMAC), classic CAN"
+"$svsim" hil --scenario paper-4.1 --auth-key "$keys/bus.key" --auth-epoch-dir "$keys" --out-dir out/hil-paper-4.1-auth "$@"
+echo "=== paper-4.1, paper profile, authenticated frames, CAN FD"
+"$svsim" hil --scenario paper-4.1 --can-fd --auth-key "$keys/bus.key" --auth-epoch-dir "$keys" \
+  --out-dir out/hil-paper-4.1-can-fd-auth "$@"
 /usr/bin/python3 - <<'PY'
 import json, math
 print("\n=== digest (errors after t = 1 s, deg; traffic from the bus)")
@@ -39,12 +49,18 @@ for profile, sc, prefix in (("paper", "paper-4.1", ""), ("paper", "paper-4.2-cas
             sc, profile, mode, 100 * s["trigger_ratio"], c["actuator_frames"] + c["keepalive_frames"],
             c["periodic_baseline"]["actuator_frames"], c["reduction_percent"]["actuator_frames"], *rms, gov))
 print("\n=== bus load, paper-4.1 with the trigger: classic CAN against CAN FD (the same run, trace identical)")
-for name, d in (("classic CAN, 1 Mbit/s", "out/hil-paper-4.1"), ("CAN FD, 1/5 Mbit/s", "out/hil-paper-4.1-can-fd")):
+for name, d in (("classic CAN, 1 Mbit/s", "out/hil-paper-4.1"), ("CAN FD, 1/5 Mbit/s", "out/hil-paper-4.1-can-fd"),
+                ("classic, authenticated", "out/hil-paper-4.1-auth"), ("CAN FD, authenticated", "out/hil-paper-4.1-can-fd-auth")):
     c = json.load(open(d + "/summary.json"))["can"]
     sensor = c.get("sensor_bus_load_percent", 100 * c["bits"]["sensor"] / (c["duration_s"] * c["bitrate_bit_s"]))
     print("%-24s total %6.2f%%  sensor %6.2f%% (%d frames)  actuator %6.2f%%  reduction %5.2f%% frames, %5.2f%% bits" % (
         name, c["bus_load_percent"], sensor, c["sensor_frames"], c["actuator_bus_load_percent"],
         c["reduction_percent"]["actuator_frames"], c["reduction_percent"]["actuator_bits"]))
+for d in ("out/hil-paper-4.1-auth", "out/hil-paper-4.1-can-fd-auth"):
+    s, p = json.load(open(d + "/summary.json")), json.load(open(d.replace("-auth", "") + "/summary.json"))
+    a = s["can"]["authentication"]["nodes"]
+    print("%-24s verified %d, rejected %d; tracking as unauthenticated: %s" % (
+        d.split("/")[-1], a["verified"], a["rejected_total"], s["rms_error_after_1s"] == p["rms_error_after_1s"]))
 print("psi gov: yaw error against the governed (flyable) yaw reference the controller follows (docs/flight.md);")
 print("the paper's controller follows the scenario's reference itself, so there the two columns agree.")
 PY

@@ -42,10 +42,10 @@ target_link_libraries(svsim_campaign PUBLIC svsim_runners svsim_config svsim_sce
 svfc_warnings(svsim_campaign)
 
 add_library(svsim_runners STATIC runners/src/open_loop.cpp runners/src/closed_loop.cpp runners/src/hil.cpp
-  runners/src/firmware_process.cpp)
+  runners/src/firmware_process.cpp runners/src/auth.cpp)
 target_include_directories(svsim_runners PUBLIC runners/include)
 target_link_libraries(svsim_runners PUBLIC svsim_config svsim_output svsim_scenarios svsim_nodes svsim_faults svfc::core
-  PRIVATE svfc::lockstep svfc_hal_socketcan svfc_hal_inprocess svfc::app)
+  svfc::can_secured PRIVATE svfc::lockstep svfc_hal_socketcan svfc_hal_inprocess svfc::app svfc::secoc_keyfile)
 svfc_warnings(svsim_runners)
 
 add_library(svsim_app STATIC app/src/commands.cpp)

@@ -65,7 +65,7 @@ endif()
 
 svfc_test(hal_tests LABEL unit
   SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp hal/dbc_values_test.cpp
-  LIBS svfc::can_protocol svfc_hal_inprocess)
+  LIBS svfc::can_protocol svfc::can_secured svfc_hal_inprocess)
 target_compile_definitions(hal_tests PRIVATE SVFC_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/svfc.dbc")
 target_include_directories(hal_tests PRIVATE support)
 
@@ -73,6 +73,10 @@ target_include_directories(hal_tests PRIVATE support)
 svfc_test(hal_secoc_tests LABEL unit
   SOURCES hal/secoc_test.cpp hal/secoc_key_file_test.cpp
   LIBS svfc::secoc svfc::secoc_keyfile)
+# The authenticated frame path of the protocol (hal/can/secured.hpp).
+svfc_test(hal_secured_tests LABEL unit
+  SOURCES hal/secured_test.cpp
+  LIBS svfc::can_secured svfc_hal_inprocess)
 if(NOT SVFC_SANITIZE)
   svfc_test(hal_secoc_no_alloc_tests LABEL unit
     SOURCES hal/secoc_no_alloc_test.cpp support/counting_allocator.cpp

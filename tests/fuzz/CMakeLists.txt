@@ -48,6 +48,7 @@ svfc_fuzz_target(config_set LIBS svfc::config svsim_config)
 svfc_fuzz_target(config_toml LIBS svfc::config svsim_config)
 svfc_fuzz_target(reference_table LIBS svfc::config)
 svfc_fuzz_target(schedule LIBS svsim_runners)
+svfc_fuzz_target(secure_link LIBS svfc::can_secured)
 
 if(NOT SVFC_FUZZ)
   add_executable(svfc_fuzz_corpus make_corpus.cpp)

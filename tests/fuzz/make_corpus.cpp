@@ -810,6 +810,66 @@ void dictionaries() {
 
 }  // namespace
 
+// --- secure_link ---------------------------------------------------------------------------------------------
+
+/// Seeds for fuzz_secure_link.cpp: a genuine exchange on a classic and on a CAN FD bus, then one with foreign,
+/// flipped and replayed frames, losses and sync exchanges between the genuine ones.
+void secure_link() {
+  for (const bool fd : {false, true}) {
+    Bytes b;
+    u8(b, fd ? 1 : 0);
+    for (int k = 0; k < 12; ++k) {
+      u8(b, 0);  // a genuine command
+      u8(b, static_cast<unsigned>(k % 5));
+      i16(b, 1000 * (k - 6));
+      u8(b, static_cast<unsigned>(k % 2));
+      u8(b, 2);  // a genuine position report
+      u8(b, static_cast<unsigned>(k % 5));
+      i16(b, -500 * k);
+      u8(b, 0);
+      u8(b, static_cast<unsigned>(k % 3 == 0));
+      u8(b, 3);  // a genuine sample
+      for (int v : {100 * k, -50 * k}) i16(b, v);
+      u8(b, static_cast<unsigned>(k));
+      for (int v : {10 * k, 30 * k}) i16(b, v);
+    }
+    write("secure_link", fd ? "exchange-fd" : "exchange-classic", b);
+  }
+  Bytes b;
+  u8(b, 0);
+  for (int k = 0; k < 10; ++k) {
+    u8(b, 0);
+    u8(b, static_cast<unsigned>(k % 5));
+    i16(b, 77 * k);
+    u8(b, 0);
+    u8(b, 4);  // foreign frame to the firmware: a report ID, secured length, correct CRC over it
+    raw_frame(b, 0xB0U + static_cast<unsigned>(k % 5), 0, 8, {0, static_cast<std::uint8_t>(k), 1, 2, 3, 4, 5}, true);
+    u8(b, 5);  // foreign frame to the nodes: a command ID
+    raw_frame(b, 0xA0U + static_cast<unsigned>(k % 5), 0, 8, {0, static_cast<std::uint8_t>(k), 9, 9}, false);
+    u8(b, 6);  // a genuine frame again, flipped or as it was
+    u8(b, static_cast<unsigned>(k));
+    u8(b, static_cast<unsigned>(k % 2));
+    u8(b, static_cast<unsigned>(k * 7));
+    u8(b, 7);  // a command lost on the bus
+    u8(b, static_cast<unsigned>(k % 5));
+    i16(b, 5);
+    u8(b, 0);
+    if (k % 4 == 3) u8(b, 8);  // a sync exchange
+  }
+  write("secure_link", "foreign-replays-losses", b);
+  Bytes syncs;
+  u8(syncs, 0);
+  for (unsigned k = 0; k < 6; ++k) {
+    u8(syncs, 5);  // a sync request for a command, from a stranger
+    raw_frame(syncs, 0x18D01000U | (0xA0U + k % 5), 1, 8, {1, 2, 3, 4, 5, 6, 7, static_cast<std::uint8_t>(k)}, false);
+    u8(syncs, 0);
+    u8(syncs, k % 5);
+    i16(syncs, 9);
+    u8(syncs, 0);
+  }
+  write("secure_link", "sync-requests", syncs);
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: svfc_fuzz_corpus DIR (writes DIR/corpus/NAME/* and DIR/dict/NAME.dict)\n");
@@ -819,6 +879,7 @@ int main(int argc, char** argv) {
   codec();
   control_node();
   nodes();
+  secure_link();
   config();
   csv();
   dictionaries();

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "svfc/hal/can/protocol.hpp"
+#include "svfc/hal/can/secured.hpp"
 #include "svfc/hal/crc8.hpp"
 #include "svfc/hal/inprocess_bus.hpp"
 
@@ -240,8 +241,14 @@ TEST(Dbc, AgreesWithTheCodec) {
       frames[current].second[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "-", std::stod(m[5])};
     }
   }
-  ASSERT_EQ(frames.size(), 15u)
-      << "five commands, five feedback reports, three sensor frames, the FD sensor frame, the status";
+  ASSERT_EQ(frames.size(), 16u) << "five commands, five feedback reports, three sensor frames, the FD sensor frame, "
+                                   "the sample's authenticator, the status";
+  // SENS_AUTH (secured.hpp): 16 bits of freshness then 48 bits of MAC, both big-endian (Motorola @0, start
+  // bit = the most significant bit: byte 0 bit 7, byte 2 bit 7).
+  EXPECT_EQ(frames.at(kSensorAuthId).first, kSensorAuthLen);
+  EXPECT_NE(text.find("SG_ Freshness : 7|16@0+"), std::string::npos);
+  EXPECT_NE(text.find("SG_ Mac : 23|48@0+"), std::string::npos);
+  EXPECT_EQ(8 * kSensorAuthLen, 16 + 48);
   for (std::uint32_t i = 0; i < kActuatorCount; ++i) {
     const auto& fr = frames.at(kActuatorBaseId + i);
     EXPECT_EQ(fr.first, kActuatorLen);
@@ -335,6 +342,7 @@ TEST(Dbc, AgreesWithTheCodec) {
       << "five commanded and five measured deflections, eight sensor values in classic frames and eight in FD";
   EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
   for (const auto& [id, fr] : frames) {
+    if (id == kSensorAuthId) continue;  // freshness and MAC, no E2E header
     EXPECT_EQ(fr.second.at("CRC").start, 0) << id;
     EXPECT_EQ(fr.second.at("AliveCounter").start, 8) << id;
     EXPECT_EQ(fr.second.at("AliveCounter").len, 4) << id;

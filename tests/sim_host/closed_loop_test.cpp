@@ -194,5 +194,92 @@ TEST(ClosedLoop, CanFdCarriesTheSampleInOneFrameAndChangesNothingElse) {
   EXPECT_LE(classic_load, 40.5);
 }
 
+/// A key file and both epoch files, as scripts/auth-provision.sh makes them, with `key_mode` for the key.
+std::string provision(const std::string& name, std::filesystem::perms key_mode) {
+  namespace fs = std::filesystem;
+  const std::string d = ::testing::TempDir() + name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const auto write = [](const std::string& path, const std::string& content, fs::perms mode) {
+    std::ofstream(path, std::ios::binary) << content;
+    fs::permissions(path, mode, fs::perm_options::replace);
+  };
+  const fs::perms rw = fs::perms::owner_read | fs::perms::owner_write;
+  write(d + "/bus.key", "000102030405060708090a0b0c0d0e0f\n", key_mode);
+  write(d + "/svsim.epoch", "0", rw);
+  write(d + "/svfc.epoch", "0", rw);
+  return d;
+}
+
+TEST(Cli, AuthenticationOptionsAndFilesAreCheckedBeforeAnyOutput) {
+  namespace fs = std::filesystem;
+  const fs::perms rw = fs::perms::owner_read | fs::perms::owner_write;
+  const std::string ok = provision("svsim_auth_ok", rw);
+  const std::string open = provision("svsim_auth_open", rw | fs::perms::group_read | fs::perms::others_read);
+  const std::string dir = ::testing::TempDir() + "svsim_cli_auth_refused";
+  fs::remove_all(dir);
+  const std::vector<std::string> base{"svsim", "run", "--duration", "0.01", "--out-dir", dir};
+  const auto with = [&base](std::vector<std::string> a) {
+    a.insert(a.begin(), base.begin(), base.end());
+    return a;
+  };
+  EXPECT_EQ(run_cli(with({"--auth-key", ok + "/bus.key", "--auth-epoch-dir", ok})), kExitUsage) << "no --codec";
+  EXPECT_EQ(run_cli(with({"--codec", "--auth-key", ok + "/bus.key"})), kExitUsage) << "no epoch folder";
+  EXPECT_EQ(run_cli(with({"--codec", "--auth-epoch-dir", ok})), kExitUsage) << "no key";
+  EXPECT_EQ(run_cli(with({"--codec", "--auth-key", open + "/bus.key", "--auth-epoch-dir", open})), kExitUsage)
+      << "a key readable by others";
+  fs::remove(ok + "/svsim.epoch");
+  EXPECT_EQ(run_cli(with({"--codec", "--auth-key", ok + "/bus.key", "--auth-epoch-dir", ok})), kExitUsage)
+      << "a missing epoch file is never restarted at 0";
+  EXPECT_FALSE(fs::exists(dir)) << "refused before any output exists";
+  EXPECT_FALSE(fs::exists(ok + "/svsim.epoch"));
+}
+
+TEST(ClosedLoop, AuthenticatedFramesChangeTheBitsNotTheRun) {
+  // The secured layouts (secured.hpp): every command 8 bytes instead of 5, a fourth 8-byte sensor frame per
+  // sample; the firmware's node and the nodes see the plain frames after verification, so the run is the
+  // unauthenticated codec run step for step.
+  const std::string keys =
+      provision("svsim_auth_run", std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  const Scenario sc = find_scenario("paper-4.1");
+  const SimConfig cfg = config(sc);
+  ClosedLoopOptions opt;
+  opt.duration_s = 1.0;
+  opt.codec = true;
+  std::vector<StepRecord> plain, secured;
+  const RunSummary a = run_closed_loop(cfg, sc, opt, [&](const StepRecord& r) { plain.push_back(r); });
+  opt.auth = load_auth(keys + "/bus.key", keys, true);
+  EXPECT_EQ(opt.auth.nodes_epoch, 1U) << "the epoch files are advanced from 0";
+  EXPECT_EQ(opt.auth.firmware_epoch, 1U);
+  const RunSummary b = run_closed_loop(cfg, sc, opt, [&](const StepRecord& r) { secured.push_back(r); });
+  ASSERT_EQ(secured.size(), plain.size());
+  for (std::size_t k = 0; k < plain.size(); ++k) {
+    ASSERT_EQ(secured[k].euler_rad, plain[k].euler_rad) << k;
+    ASSERT_EQ(secured[k].u_cmd_rad, plain[k].u_cmd_rad) << k;
+    ASSERT_EQ(secured[k].event, plain[k].event) << k;
+  }
+  const nlohmann::json& ca = a.extra.at("can");
+  const nlohmann::json& cb = b.extra.at("can");
+  EXPECT_EQ(cb["sensor_frames"], 4000) << "three sample frames and SENS_AUTH per step";
+  EXPECT_EQ(cb["actuator_frames"], ca["actuator_frames"]);
+  // 24 more data bits per command, plus their stuff bits (at most one per four bits after the first five).
+  const double frames = ca["actuator_frames"].get<double>();
+  const double extra = (cb["bits"]["actuator"].get<double>() - ca["bits"]["actuator"].get<double>()) / frames;
+  EXPECT_GE(extra, 24.0 - 6.0);  // the replaced CRC byte can lose stuff bits, the new bytes gain at most 6
+  EXPECT_LE(extra, 24.0 + 6.0);
+  // The fourth frame: 8 bytes, 111-135 bits each (as the three others, section above).
+  const double auth_bits = cb["bits"]["sensor"].get<double>() - ca["bits"]["sensor"].get<double>();
+  EXPECT_GE(auth_bits, 1000 * 111.0);
+  EXPECT_LE(auth_bits, 1000 * 135.0);
+  const nlohmann::json& auth = cb["authentication"];
+  EXPECT_EQ(auth["nodes"]["verified"], cb["actuator_frames"].get<long>() + cb["keepalive_frames"].get<long>());
+  EXPECT_EQ(auth["firmware"]["verified"], 1000) << "every sample verified once";
+  EXPECT_EQ(auth["nodes"]["rejected_total"], 0);
+  EXPECT_EQ(auth["firmware"]["rejected_total"], 0);
+  EXPECT_EQ(cb["sync_frames"], 5 + 6 + 2 * (5 + 6)) << "a request and a two-frame answer per data ID";
+  EXPECT_FALSE(ca.contains("authentication"));
+  EXPECT_FALSE(ca.contains("sync_frames"));
+}
+
 }  // namespace
 }  // namespace svsim

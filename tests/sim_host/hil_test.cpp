@@ -341,6 +341,75 @@ TEST(Hil, RealtimeRunsAndReportsJitter) {
   EXPECT_TRUE(s["observer_rms_error_after_1s"].is_null()) << "z2 is not observable in realtime";
 }
 
+/// A key file and both epoch files in a fresh folder, as scripts/auth-provision.sh makes them.
+std::string provision(const std::string& name, unsigned char first_byte) {
+  const std::string d = dir(name);
+  std::filesystem::create_directories(d);
+  const auto write = [](const std::string& path, const std::string& content) {
+    std::ofstream(path, std::ios::binary) << content;
+    std::filesystem::permissions(path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
+                                 std::filesystem::perm_options::replace);
+  };
+  std::string key(16, '\0');
+  for (int i = 0; i < 16; ++i) key[static_cast<std::size_t>(i)] = static_cast<char>(first_byte + 7 * i);
+  write(d + "/bus.key", key);
+  write(d + "/svsim.epoch", "0");
+  write(d + "/svfc.epoch", "0");
+  return d;
+}
+
+TEST(Hil, AuthenticatedLockstepMatchesTheInProcessAuthenticatedRunAndChangesOnlyTheBits) {
+  REQUIRE_VCAN();
+  const std::string keys = provision("auth_keys", 0x41);
+  for (const bool fd : {false, true}) {
+    const std::string h = dir(fd ? "auth_hil_fd" : "auth_hil"), c = dir(fd ? "auth_codec_fd" : "auth_codec"),
+                      p = dir(fd ? "plain_codec_fd" : "plain_codec");
+    std::vector<std::string> common{"--scenario", "pitch-sine", "--profile", "flyable", "--actuator",
+                                    "servo",      "--duration", "1.5",       "--quiet"};
+    if (fd) common.emplace_back("--can-fd");
+    const auto with = [&common](std::vector<std::string> a) {
+      a.insert(a.end(), common.begin(), common.end());
+      return a;
+    };
+    ASSERT_EQ(cli(with({"svsim", "hil", "--firmware", kFirmware, "--out-dir", h, "--auth-key", keys + "/bus.key",
+                        "--auth-epoch-dir", keys})),
+              0);
+    ASSERT_EQ(cli(with({"svsim", "run", "--codec", "--out-dir", c, "--auth-key", keys + "/bus.key", "--auth-epoch-dir",
+                        keys})),
+              0);
+    ASSERT_EQ(cli(with({"svsim", "run", "--codec", "--out-dir", p})), 0);
+    const std::string th = slurp(h + "/trace.csv");
+    ASSERT_GT(th.size(), 1000u);
+    EXPECT_TRUE(th == slurp(c + "/trace.csv")) << "authenticated lockstep differs from the in-process run";
+    EXPECT_TRUE(th == slurp(p + "/trace.csv")) << "authentication changed the control";
+    const nlohmann::json sh = load(h + "/summary.json"), sp = load(p + "/summary.json");
+    const nlohmann::json& a = sh["can"]["authentication"]["nodes"];
+    EXPECT_EQ(a["rejected_total"], 0) << a.dump();
+    // Every command and keepalive the nodes took came through verification; nothing was refused.
+    const long taken =
+        sh["can"]["actuator_nodes"]["accepted"].get<long>() + sh["can"]["actuator_nodes"]["keepalives"].get<long>();
+    EXPECT_EQ(a["verified"].get<long>(), taken);
+    EXPECT_EQ(sh["can"]["actuator_frames"], sp["can"]["actuator_frames"]);
+    EXPECT_EQ(sh["can"]["sensor_frames"].get<long>(), (fd ? 1 : 4) * sh["steps"].get<long>())
+        << "three frames and SENS_AUTH per sample (one 32-byte frame on CAN FD)";
+    // Each command frame grows from 5 to 8 bytes: 24 more data bits, plus the stuff bits they bring.
+    const double per_plain = sp["can"]["bits"]["actuator"].get<double>() / sp["can"]["actuator_frames"].get<double>();
+    const double per_auth = sh["can"]["bits"]["actuator"].get<double>() / sh["can"]["actuator_frames"].get<double>();
+    EXPECT_GT(per_auth - per_plain, 24.0);
+    EXPECT_LT(per_auth - per_plain, 24.0 + 7.0);
+  }
+  // svfc under another key: the handshake cannot complete, and both ends say so (exit 5, the dead-peer class).
+  const std::string other = provision("auth_other", 0x11);
+  const std::string wrapper = dir("auth_wrapper") + ".sh";
+  std::ofstream(wrapper) << "#!/bin/bash\na=(); while [ $# -gt 0 ]; do if [ \"$1\" = --auth-key ]; then a+=(--auth-key "
+                         << other << "/bus.key); shift 2; else a+=(\"$1\"); shift; fi; done\nexec " << kFirmware
+                         << " \"${a[@]}\"\n";
+  std::filesystem::permissions(wrapper, std::filesystem::perms::owner_all, std::filesystem::perm_options::replace);
+  EXPECT_EQ(cli({"svsim", "hil", "--duration", "0.5", "--firmware", wrapper, "--peer-timeout", "2", "--out-dir",
+                 dir("auth_wrong"), "--auth-key", keys + "/bus.key", "--auth-epoch-dir", keys, "--quiet"}),
+            kExitDeadPeer);
+}
+
 TEST(Hil, DeadPeerAndMissingInterfaceAreClearErrors) {
   REQUIRE_VCAN();
   EXPECT_EQ(

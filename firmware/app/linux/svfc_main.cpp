@@ -36,6 +36,9 @@
 #include "svfc/app/config.hpp"
 #include "svfc/app/control_node.hpp"
 #include "svfc/app/lockstep.hpp"
+#include "svfc/hal/can/secured.hpp"
+#include "svfc/hal/secoc/cmac.hpp"
+#include "svfc/hal/secoc/key_file.hpp"
 #include "svfc/hal/socketcan_bus.hpp"
 #include "svfc/histogram.hpp"
 
@@ -66,7 +69,33 @@ struct Options {
   std::string report;
   bool rt_priority = false;
   bool can_fd = false;
+  std::string auth_key, auth_epoch;  ///< Authenticated frames (hal/can/secured.hpp): the key and the epoch file.
 };
+
+/// The frames a lockstep tick names, matched against every frame taken from the bus (before verification:
+/// the tick names what is on the wire).
+struct TickMatch {
+  const svfc::app::LockstepTick* tick = nullptr;
+  bool seen[svfc::app::kMaxTickFrames] = {};
+  std::uint32_t pending = 0;
+  static void observe(void* self, const svfc::hal::CanFrame& f) {
+    auto* m = static_cast<TickMatch*>(self);
+    if (m->tick == nullptr) return;
+    const svfc::app::FrameTag t = svfc::app::tag_of(f);
+    for (std::uint32_t i = 0; i < m->tick->frames; ++i) {
+      if (!m->seen[i] && m->tick->tag[i] == t) {
+        m->seen[i] = true;
+        --m->pending;
+        return;
+      }
+    }
+  }
+};
+
+/// Rejections of the node and of the authentication layer together.
+std::uint32_t rejected_total(const svfc::app::NodeCounters& c, const svfc::hal::can::SecuredBus& bus) {
+  return c.rejects.total() + (bus.link() != nullptr ? bus.link()->counters().rejects.total() : 0U);
+}
 
 /// A numeric option must be finite and inside (lo, hi]; CLI11's own range checks let NaN through.
 CLI::Validator finite_in(double lo, double hi) {
@@ -91,9 +120,34 @@ ssize_t recv_message(int fd, void* buf, std::size_t size, double timeout_s) {
   return n <= 0 ? -1 : n;
 }
 
+/// Authenticated frames: before the first step, until this node's receivers have their freshness and its
+/// senders have answered the peer's requests (the start-up handshake of secured.hpp), bounded by the peer
+/// timeout. true when complete.
+bool auth_handshake(svfc::hal::can::SecuredBus& bus, const Options& o) {
+  svfc::hal::can::SecureLink* link = bus.link();
+  if (link == nullptr) return true;
+  const std::uint64_t give_up = now_ns() + static_cast<std::uint64_t>(o.peer_timeout_s * 1e9);
+  while (!g_stop) {
+    (void)bus.service();
+    for (svfc::hal::CanFrame f; bus.receive(f) == svfc::Status::ok;) {
+    }
+    if (link->synchronised() && link->answered_all()) return true;
+    if (now_ns() > give_up) break;
+    (void)bus.wait_readable(20000);
+  }
+  std::cerr << "svfc: the authentication handshake did not complete within " << o.peer_timeout_s << " s ("
+            << (link->synchronised() ? "this node's receivers are synchronised"
+                                     : "no freshness for this node's receivers")
+            << ", " << (link->answered_all() ? "every" : "not every") << " sender answered; "
+            << link->counters().rejects.total() << " frames rejected, e.g. under another key)\n";
+  return false;
+}
+
 template <typename T>
-int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, const Options& o) {
-  using svfc::app::FrameTag;
+int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bus, const Options& o) {
+  if (!auth_handshake(bus, o)) return kExitDeadPeer;
+  TickMatch match;
+  bus.set_observer(&TickMatch::observe, &match);
   svfc::app::LockstepAck ready;
   ready.step = svfc::app::kLockstepReady;
   if (::send(o.sync_fd, &ready, sizeof ready, MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof ready)) return kExitDeadPeer;
@@ -125,27 +179,23 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, 
     }
     // Receive until every frame the tick names has been seen (draining everything else too), or the grace
     // time passes: what is still missing was lost on the bus.
-    bool seen[svfc::app::kMaxTickFrames] = {};
-    std::uint32_t pending = tick.frames;
+    match = TickMatch{};
+    match.tick = &tick;
+    match.pending = tick.frames;
     const std::uint64_t give_up = now_ns() + static_cast<std::uint64_t>(o.grace_s * 1e9);
     while (true) {
       svfc::hal::CanFrame f;
       const svfc::Status s = bus.receive(f);
       if (s == svfc::Status::ok) {
-        const FrameTag t = svfc::app::tag_of(f);
-        for (std::uint32_t i = 0; i < tick.frames; ++i) {
-          if (!seen[i] && tick.tag[i] == t) {
-            seen[i] = true;
-            --pending;
-            break;
-          }
-        }
         if (node.on_frame(f)) node.stamp_sample(k);
         continue;
       }
-      if (pending == 0 || now_ns() > give_up) break;
+      if (match.pending == 0 || now_ns() > give_up) break;
       (void)bus.wait_readable(20000);
     }
+    const std::uint32_t pending = match.pending;
+    (void)bus.service();  // a receiver that lost its freshness (faults) asks for a sync
+    bus.clear_wire_log();
     const svfc::app::StepOutcome out = node.step(k);
     const svfc::core::StepResult<T>& r = node.last_result();
     svfc::app::LockstepAck ack;
@@ -156,11 +206,12 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, 
     ack.tx_failures = out.tx_failures;
     ack.sample_seq = node.last_sample_seq();
     ack.missing = static_cast<std::uint16_t>(pending > 0xFFFF ? 0xFFFF : pending);
-    ack.frames = static_cast<std::uint32_t>(node.sent_count());
-    for (std::size_t i = 0; i < node.sent_count() && i < svfc::app::kMaxAckFrames; ++i) {
-      ack.tag[i] = svfc::app::tag_of(node.sent_frames()[i]);
+    // The frames as they went on the wire (secured when authentication is on).
+    ack.frames = static_cast<std::uint32_t>(bus.wire_log_count());
+    for (std::size_t i = 0; i < bus.wire_log_count() && i < svfc::app::kMaxAckFrames; ++i) {
+      ack.tag[i] = svfc::app::tag_of(bus.wire_log()[i]);
     }
-    ack.rx_rejected = node.counters().rejects.total();
+    ack.rx_rejected = rejected_total(node.counters(), bus);
     for (int i = 0; i < 3; ++i) {
       ack.tau[i] = static_cast<double>(r.tau(i));
       ack.eta[i] = static_cast<double>(r.eta(i));
@@ -178,7 +229,7 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, 
 }
 
 template <typename T>
-int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, const Options& o, double dt_s) {
+int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bus, const Options& o, double dt_s) {
   const auto period = static_cast<std::int64_t>(std::llround(dt_s * 1e9));
   svfc::LogHistogram<> lateness_ns, compute_ns;
   std::uint64_t misses = 0, skipped = 0, k = 0, steps = 0;
@@ -195,6 +246,7 @@ int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, 
     }
     const std::uint64_t woke = now_ns();
     lateness_ns.add(woke > deadline ? woke - deadline : 0);
+    (void)bus.service();  // authentication: sync requests while a receiver has no freshness
     if (node.poll_bus()) {
       node.stamp_sample(k);
       last_sample_ns = woke;
@@ -243,15 +295,22 @@ int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::SocketCanBus& bus, 
       {"degraded_steps", c.degraded_steps},
       {"failsafe_steps", c.failsafe_steps},
       {"failsafe_entries", c.failsafe_entries},
-      {"rx_rejected", c.rejects.total()},
+      {"rx_rejected", rejected_total(c, bus)},
       {"tx_deadline_missed", bus.counters().tx_deadline_missed},
   };
+  if (const svfc::hal::can::SecureLink* l = bus.link(); l != nullptr) {
+    js["authentication"] = {{"verified", l->counters().verified_frames},
+                            {"rejected", l->counters().rejects.total()},
+                            {"syncs_accepted", l->counters().syncs_accepted},
+                            {"sync_requests", l->counters().sync_requests}};
+  }
   std::cout << "svfc realtime: " << js.dump() << '\n';
   if (!o.report.empty()) std::ofstream(o.report) << js.dump() << '\n';
   return rc;
 }
 
-template <typename T> int run(const Options& o, const svfc::config::FirmwareConfig& fc) {
+template <typename T> int run(const Options& o, const svfc::config::FirmwareConfig& fc,
+                              const svfc::hal::secoc::Key* key, std::uint32_t epoch) {
   svfc::hal::SocketCanBus bus;
   int err = 0;
   const svfc::Status s = bus.open(o.ifname.c_str(), &err, o.can_fd);
@@ -268,7 +327,19 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
     std::cerr << '\n';
     return kExitBus;
   }
-  svfc::app::ControlNode<T> node(fc.controller, svfc::config::node_config(fc), bus, fc.reference);
+  // Authentication (--auth-key): the node speaks plain frames; the SecuredBus secures and verifies them.
+  svfc::hal::secoc::HostCmac cmac;
+  std::optional<svfc::hal::can::SecureLink> link;
+  if (key != nullptr) {
+    if (cmac.set_key(*key) != svfc::Status::ok) {
+      std::cerr << "svfc: the AES-CMAC engine refused the key\n";
+      return kExitUsage;
+    }
+    link.emplace(cmac, svfc::hal::can::SecureLinkConfig{svfc::hal::can::LinkRole::firmware, o.can_fd, epoch, 100000});
+  }
+  svfc::hal::can::SecuredBus sbus(bus, link ? &*link : nullptr);
+  svfc::app::ControlNode<T> node(fc.controller, svfc::config::node_config(fc), sbus, fc.reference);
+  if (link) node.set_extra_rejects(&link->counters().rejects);
   node.set_reference_table(fc.table_rows.data(), fc.table_rows.size());
   if (node.config_status() != svfc::Status::ok) {
     std::cerr << "svfc: the controller rejected its configuration: " << svfc::to_string(node.config_status()) << '\n';
@@ -276,7 +347,7 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
   }
   int rc = kExitOk;
   if (o.mode == "lockstep") {
-    rc = run_lockstep(node, bus, o);
+    rc = run_lockstep(node, sbus, o);
   } else {
     if (o.rt_priority) {
       sched_param sp{};
@@ -287,7 +358,7 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
       if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
         std::cerr << "svfc: mlockall failed: " << std::strerror(errno) << '\n';
     }
-    rc = run_realtime(node, bus, o, fc.controller.dt_s);
+    rc = run_realtime(node, sbus, o, fc.controller.dt_s);
   }
   const svfc::app::NodeCounters& c = node.counters();
   std::cerr << "svfc: " << c.steps << " steps, " << c.events << " events, " << c.actuator_frames << " actuator + "
@@ -301,7 +372,16 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
   std::cerr << " (" << c.rejects.total() << " in all), tx failures " << c.tx_failures << "; bus: " << b.tx_dropped
             << " tx dropped (queue full), " << b.tx_deadline_missed << " past their deadline, " << b.rx_overflow
             << " lost to receive-queue overflow, " << b.rx_error_frames << " error frames, " << b.bus_off_events
-            << " bus-off\n";
+            << " bus-off";
+  if (link) {
+    const svfc::hal::can::SecureLinkCounters& a = link->counters();
+    std::cerr << "; authentication: " << a.verified_frames << " verified, " << a.syncs_accepted << " syncs, rejected:";
+    for (svfc::Status r : svfc::kFrameRejections) {
+      if (a.rejects.of(r) != 0) std::cerr << ' ' << svfc::to_string(r) << ' ' << a.rejects.of(r);
+    }
+    std::cerr << " (" << a.rejects.total() << " in all)";
+  }
+  std::cerr << '\n';
   return rc;
 }
 
@@ -339,6 +419,11 @@ static int svfc_main(int argc, char** argv) {
   app.add_option("--report", o.report, "Realtime: write the jitter report (JSON) here");
   app.add_flag("--rt-priority", o.rt_priority, "Realtime: SCHED_FIFO 50 and mlockall when permitted");
   app.add_flag("--can-fd", o.can_fd, "Open the interface for CAN FD frames");
+  app.add_option("--auth-key", o.auth_key,
+                 "Authenticated frames (AES-128-CMAC, hal/can/secured.hpp): the pre-shared key file (16 bytes "
+                 "or 32 hex digits, owned by you, mode 0600)");
+  app.add_option("--auth-epoch", o.auth_epoch,
+                 "With --auth-key: this node's boot-epoch file (a decimal counter, mode 0600), advanced at start");
   app.add_flag("--list-keys", list_keys, "Print every configuration key this firmware accepts, with its default");
   try {
     app.parse(argc, argv);
@@ -380,7 +465,26 @@ static int svfc_main(int argc, char** argv) {
     std::cerr << "svfc: --mode lockstep needs --sync-fd (svsim hil passes it)\n";
     return kExitUsage;
   }
-  return o.scalar == "float" ? run<float>(o, cfg) : run<double>(o, cfg);
+  if (o.auth_key.empty() != o.auth_epoch.empty()) {
+    std::cerr << "svfc: " << (o.auth_key.empty() ? "--auth-epoch needs --auth-key" : "--auth-key needs --auth-epoch")
+              << " (authenticated frames need both the key and this node's boot epoch)\n";
+    return kExitUsage;
+  }
+  svfc::hal::secoc::Key key{};
+  std::uint32_t epoch = 0;
+  if (!o.auth_key.empty()) {
+    svfc::hal::secoc::FileReport rep;
+    if (svfc::hal::secoc::load_key_file(o.auth_key.c_str(), key, &rep) != svfc::Status::ok) {
+      std::cerr << "svfc: --auth-key: " << rep.message << '\n';
+      return kExitUsage;
+    }
+    if (svfc::hal::secoc::next_boot_epoch(o.auth_epoch.c_str(), epoch, &rep) != svfc::Status::ok) {
+      std::cerr << "svfc: --auth-epoch: " << rep.message << '\n';
+      return kExitUsage;
+    }
+  }
+  const svfc::hal::secoc::Key* k = o.auth_key.empty() ? nullptr : &key;
+  return o.scalar == "float" ? run<float>(o, cfg, k, epoch) : run<double>(o, cfg, k, epoch);
 }
 
 int main(int argc, char** argv) {

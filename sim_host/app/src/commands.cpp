@@ -110,6 +110,7 @@ struct RunCommand {
   bool can_fd = false;
   std::optional<double> data_bitrate_bit_s;
   std::string initial_attitude;
+  std::string auth_key, auth_epoch_dir;
 };
 
 void add_run_options(CLI::App& app, RunCommand& rc) {
@@ -127,6 +128,11 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
                "A CAN FD bus: the sensor sample as one SENS_SAMPLE_FD frame (run: with --codec)");
   app.add_option("--data-bitrate", rc.data_bitrate_bit_s, "CAN FD data-phase bit rate for the bus load, bit/s (5e6)")
       ->check(number_in(kPositive));
+  app.add_option("--auth-key", rc.auth_key,
+                 "Authenticated frames (AES-128-CMAC, hal/can/secured.hpp; run: with --codec): the pre-shared key "
+                 "file (mode 0600; scripts/auth-provision.sh DIR makes one)");
+  app.add_option("--auth-epoch-dir", rc.auth_epoch_dir,
+                 "With --auth-key: the folder of the boot-epoch files svsim.epoch and svfc.epoch (advanced each run)");
 }
 
 /// --can-fd and --data-bitrate: refused where they mean nothing (before any output exists).
@@ -134,6 +140,11 @@ void check_bus_options(const RunCommand& rc, bool bus) {
   if (rc.can_fd && !bus) throw ConfigError("--can-fd: only a run over a bus has one (add --codec)");
   if (rc.data_bitrate_bit_s && !rc.can_fd)
     throw ConfigError("--data-bitrate: only a CAN FD bus has a data phase (add --can-fd)");
+  if (!rc.auth_key.empty() && !bus) throw ConfigError("--auth-key: only a run over a bus has frames (add --codec)");
+  if (rc.auth_key.empty() != rc.auth_epoch_dir.empty()) {
+    throw ConfigError(rc.auth_key.empty() ? "--auth-epoch-dir: give --auth-key as well"
+                                          : "--auth-key: give --auth-epoch-dir as well (the boot-epoch files)");
+  }
 }
 
 /// The named scenario, with the initial attitude overridden when asked.
@@ -189,6 +200,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   if (rc.data_bitrate_bit_s) opt.data_bitrate_bit_s = *rc.data_bitrate_bit_s;
   if (rc.scalar == "float") opt.scalar = Scalar::single;
   else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
+  if (!rc.auth_key.empty()) opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, true);
   std::filesystem::create_directories(rc.out_dir);
   const std::string trace_path = rc.out_dir + "/trace.csv";
   std::ofstream trace(trace_path);
@@ -261,6 +273,7 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   h.opt.scalar = rc.scalar;
   h.opt.actuator_nodes.timeout_s = h.actuator_timeout_ms * 1e-3;
   for (const std::string& f : h.faults) h.opt.faults.push_back(parse_fault(f));
+  if (!rc.auth_key.empty()) h.opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, false);
   std::filesystem::create_directories(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   const std::string trace_path = rc.out_dir + "/trace.csv";

@@ -33,6 +33,11 @@ void TrafficMeter::record_baseline(const svfc::hal::CanFrame& f) {
     ++baseline_by_actuator_[f.id - svfc::hal::can::kActuatorBaseId];
 }
 
+void TrafficMeter::record_sync(const svfc::hal::CanFrame& f) {
+  ++sync_frames_;
+  sync_bits_ += wire_bits(f).total;
+}
+
 double TrafficMeter::load_percent(std::uint64_t bits, std::uint64_t data_phase_bits, double duration_s, double bitrate,
                                   double data_bitrate) const {
   if (fd_frames_ == 0) {
@@ -168,6 +173,10 @@ nlohmann::json TrafficMeter::json(double duration_s, double bitrate, double data
     out["feedback_frames"] = fb;
     out["bits"]["feedback"] = bits(FrameKind::feedback);
     out["feedback_bus_load_percent"] = pct(static_cast<double>(bits(FrameKind::feedback)), capacity);
+  }
+  if (sync_frames_ > 0) {
+    out["sync_frames"] = sync_frames_;
+    out["bits"]["sync"] = sync_bits_;
   }
   // CAN FD only when there are FD frames: the loads by time on the wire, the data phase at its own rate.
   if (fd_frames_ > 0) {

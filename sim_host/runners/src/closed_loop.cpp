@@ -2,6 +2,8 @@
 #include "svsim/runners/closed_loop.hpp"
 
 #include <algorithm>
+#include <iterator>
+#include <optional>
 #include <cmath>
 #include <sstream>
 
@@ -9,6 +11,7 @@
 #include "svfc/app/control_node.hpp"
 #include "svfc/core/controller.hpp"
 #include "svfc/core/reference_generator.hpp"
+#include "svfc/hal/can/secured.hpp"
 #include "svfc/hal/inprocess_bus.hpp"
 #include "svfc/model/kinematics.hpp"
 #include "svsim/nodes/nodes.hpp"
@@ -104,8 +107,20 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   svfc::hal::InProcessMedium medium;
   svfc::hal::InProcessBus* fw_bus = medium.attach();
   svfc::hal::InProcessBus* sim_bus = medium.attach();
-  svfc::app::ControlNode<T> node(cfg.firmware.controller, svfc::config::node_config(cfg.firmware), *fw_bus,
+  // Authentication (opt.auth): the firmware's node behind a SecuredBus, as svfc runs it; the nodes' end here.
+  svfc::hal::secoc::HostCmac fw_cmac;
+  std::optional<svfc::hal::can::SecureLink> fw_link;
+  if (opt.auth.enabled) {
+    if (fw_cmac.set_key(opt.auth.key) != svfc::Status::ok)
+      throw std::runtime_error("the AES-CMAC engine refused the key");
+    fw_link.emplace(fw_cmac, svfc::hal::can::SecureLinkConfig{svfc::hal::can::LinkRole::firmware, opt.can_fd,
+                                                              opt.auth.firmware_epoch, 100000});
+  }
+  svfc::hal::can::SecuredBus fw_secured(*fw_bus, fw_link ? &*fw_link : nullptr);
+  NodeAuth auth(opt.auth, opt.can_fd);
+  svfc::app::ControlNode<T> node(cfg.firmware.controller, svfc::config::node_config(cfg.firmware), fw_secured,
                                  cfg.firmware.reference);
+  if (fw_link) node.set_extra_rejects(&fw_link->counters().rejects);
   node.set_reference_table(cfg.firmware.table_rows.data(), cfg.firmware.table_rows.size());
   if (node.config_status() != svfc::Status::ok) {
     throw ConfigError(std::string("the controller rejected its configuration: ") +
@@ -124,30 +139,71 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   std::uint8_t base_ctr[5]{};
   std::array<svfc::hal::CanFrame, 5> reports{};
   std::array<svfc::hal::CanFrame, 3> sample{};
+  svfc::hal::CanFrame wire[2];
+  // The nodes' sync frames to the firmware, and the firmware's (requests and answers) as the nodes see them.
+  const auto exchange_sync = [&](std::uint64_t now_us) {
+    svfc::hal::CanFrame out[2 * svfc::hal::can::SecureLink::kOutboxFrames];
+    const std::size_t n = auth.sync_frames(now_us, out, std::size(out));
+    for (std::size_t i = 0; i < n; ++i) {
+      (void)sim_bus->send(out[i]);
+      meter.record_sync(out[i]);
+    }
+  };
+  if (auth.on()) {
+    // The start-up handshake (secured.hpp), before step 0 as over vcan: both ends request, both answer.
+    for (int round = 0; round < 8 && !(auth.handshake_done() && fw_link->synchronised() && fw_link->answered_all());
+         ++round) {
+      (void)fw_secured.service();
+      exchange_sync(0);
+      for (svfc::hal::CanFrame f; sim_bus->receive(f) == svfc::Status::ok;) {
+        meter.record_sync(f);
+        svfc::hal::can::SecureLink::Delivery d;
+        (void)auth.accept(f, d);
+      }
+      exchange_sync(0);
+      for (svfc::hal::CanFrame f; fw_secured.receive(f) == svfc::Status::ok;) {
+      }
+    }
+    if (!(auth.handshake_done() && fw_link->synchronised() && fw_link->answered_all())) {
+      throw std::runtime_error("the authentication handshake did not complete in-process");
+    }
+  }
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
     // Position reports first: they leave before the sensor sample (protocol.hpp), so the node has them when
     // the sample completes.
     const std::size_t nr = nodes.feedback(k, loop.feedback_steps(), loop.position_rad(), loop.at_travel(), reports);
     for (std::size_t i = 0; i < nr; ++i) {
-      (void)sim_bus->send(reports[i]);
-      meter.record(reports[i], FrameKind::feedback);
+      for (std::size_t w = 0, nw = auth.secure(reports[i], wire); w < nw; ++w) {
+        (void)sim_bus->send(wire[w]);
+        meter.record(wire[w], FrameKind::feedback);
+      }
     }
     const std::size_t ns = sensor.sample_frames(loop.state(), opt.can_fd, sample);
     for (std::size_t i = 0; i < ns; ++i) {
-      (void)sim_bus->send(sample[i]);
-      meter.record(sample[i], FrameKind::sensor);
+      for (std::size_t w = 0, nw = auth.secure(sample[i], wire); w < nw; ++w) {
+        (void)sim_bus->send(wire[w]);
+        meter.record(wire[w], FrameKind::sensor);
+      }
     }
     if (node.poll_bus()) node.stamp_sample(static_cast<std::uint64_t>(k));
+    (void)fw_secured.service();
     const svfc::app::StepOutcome out = node.step(static_cast<std::uint64_t>(k));
     for (svfc::hal::CanFrame f; sim_bus->receive(f) == svfc::Status::ok;) {
-      const bool keep = svfc::hal::can::is_actuator_id(f.id) && f.len > 1 &&
-                        ((static_cast<unsigned>(f.data[1]) >> 4U) & svfc::hal::can::kFlagKeepalive) != 0;
-      meter.record(f, f.id == svfc::hal::can::kFirmwareStatusId ? FrameKind::status
-                      : keep                                    ? FrameKind::keepalive
-                                                                : FrameKind::actuator);
-      (void)nodes.handle(f, t);
+      if (svfc::hal::can::is_sync_frame(f)) {
+        meter.record_sync(f);
+      } else {
+        const bool keep = svfc::hal::can::is_actuator_id(f.id) && f.len > 1 &&
+                          ((static_cast<unsigned>(f.data[1]) >> 4U) & svfc::hal::can::kFlagKeepalive) != 0;
+        meter.record(f, f.id == svfc::hal::can::kFirmwareStatusId ? FrameKind::status
+                        : keep                                    ? FrameKind::keepalive
+                                                                  : FrameKind::actuator);
+      }
+      svfc::hal::can::SecureLink::Delivery d;
+      if (auth.accept(f, d) != svfc::Status::ok) continue;  // rejected: counted by the link
+      for (std::size_t i = 0; i < d.n; ++i) (void)nodes.handle(d.frames[i], t);
     }
+    exchange_sync(static_cast<std::uint64_t>(k) * static_cast<std::uint64_t>(std::llround(loop.dt() * 1e6)));
     nodes.tick(t);
     if (out.status != svfc::Status::ok) summary.count_status(svfc::to_string(out.status));
     StepRecord rec = loop.record(t, true_reference.at(t).x1d_rad);
@@ -161,7 +217,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
       svfc::hal::CanFrame f;
       if (svfc::hal::can::encode(svfc::hal::can::ActuatorCommand{i, rec.u_cmd_rad(i), false}, base_ctr[i], f) ==
           svfc::Status::ok)
-        meter.record_baseline(f);
+        meter.record_baseline(auth.secure_baseline(f));
       base_ctr[i] = static_cast<std::uint8_t>((base_ctr[i] + 1U) & 0x0FU);
     }
     loop.advance(t, nodes.command_rad());
@@ -184,9 +240,12 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   s.extra["can"]["actuator_nodes"] = {{"accepted", nodes.counters().accepted},
                                       {"keepalives", nodes.counters().keepalives},
                                       {"timeouts_to_neutral", nodes.counters().timeouts}};
+  if (auth.on()) {
+    s.extra["can"]["authentication"] = {{"nodes", auth.json()}, {"firmware", auth_counters_json(*fw_link)}};
+  }
   std::ostringstream tx;
   tx << "  CAN traffic (in-process bus, " << opt.bitrate_bit_s / 1e3 << " kbit/s nominal"
-     << (opt.can_fd ? ", CAN FD" : "") << ")\n"
+     << (opt.can_fd ? ", CAN FD" : "") << (auth.on() ? ", authenticated frames" : "") << ")\n"
      << meter.table(duration, opt.bitrate_bit_s, opt.data_bitrate_bit_s);
   s.extra_text = tx.str();
   return s;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <deque>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <sstream>
 #include <thread>
@@ -134,6 +135,7 @@ struct Accounting {
   std::uint64_t foreign_sent = 0, foreign_received = 0, unknown_received = 0, malformed_sent = 0;
   std::uint64_t to_dead_nodes = 0;  ///< Frames for actuator nodes that had died (fault injection).
   std::uint64_t status_frames_received = 0;
+  std::uint64_t sync_sent = 0, sync_received = 0;  ///< Authentication: freshness-sync frames (both ways).
   long firmware_rejected_last_status = 0;
   std::uint32_t firmware_rejected_last_ack = 0;
   long simulator_deadline_misses = 0;
@@ -150,6 +152,7 @@ class HilSession {
                cfg.actuators.neutral_rad),
         sensor_(cfg.sensor),
         faults_(opt.faults, opt.fault_seed, loop_.dt()),
+        auth_(opt.auth, opt.can_fd),
         reference_(cfg.firmware.reference),
         summary_(sc.name, loop_.dt()) {
     open_bus(bus_, opt.ifname, opt.can_fd);
@@ -181,6 +184,9 @@ class HilSession {
                                   number_text(opt_.grace_s)};
     if (opt_.timing == Timing::realtime) args.insert(args.end(), {"--report", report_path_});
     if (opt_.can_fd) args.emplace_back("--can-fd");
+    if (opt_.auth.enabled) {
+      args.insert(args.end(), {"--auth-key", opt_.auth.key_path, "--auth-epoch", opt_.auth.firmware_epoch_path});
+    }
     for (const std::string& a : firmware_assignments(cfg_)) args.insert(args.end(), {"--set", a});
     args.insert(args.end(), opt_.firmware_args.begin(), opt_.firmware_args.end());
     FirmwareProcess fw(args, opt_.timing == Timing::lockstep);
@@ -221,15 +227,23 @@ class HilSession {
     }
     const std::size_t nr =
         nodes_.feedback(k, loop_.feedback_steps(), loop_.position_rad(), loop_.at_travel(), reports_, dead);
-    for (std::size_t i = 0; i < nr; ++i) faults_.process(0, reports_[i], k, out_);
+    CanFrame wire[2];
+    for (std::size_t i = 0; i < nr; ++i) {
+      for (std::size_t w = 0, nw = auth_.secure(reports_[i], wire); w < nw; ++w) faults_.process(0, wire[w], k, out_);
+    }
     // The sample: three classic frames, or one SENS_SAMPLE_FD frame on a CAN FD bus.
     std::array<CanFrame, 3> frames{};
     const std::size_t nf = sensor_.sample_frames(loop_.state(), opt_.can_fd, frames);
-    acc_.sensor_generated += nf;
     if (faults_.sensor_silent(k)) {
+      acc_.sensor_generated += nf;
       acc_.sensor_silenced += nf;
     } else {
-      for (std::size_t i = 0; i < nf; ++i) faults_.process(0, frames[i], k, out_);
+      for (std::size_t i = 0; i < nf; ++i) {
+        // Secured before the faults: what the injector loses, corrupts or delays is the wire frame.
+        const std::size_t nw = auth_.secure(frames[i], wire);
+        acc_.sensor_generated += nw;
+        for (std::size_t w = 0; w < nw; ++w) faults_.process(0, wire[w], k, out_);
+      }
     }
     faults_.release(0, k, out_);
     for (const CanFrame& f : out_) {
@@ -269,6 +283,10 @@ class HilSession {
   /// One frame received from the bus: the firmware's (through the actuator-direction faults), our own
   /// foreign node's, or a stranger's; all of them reach the actuator nodes, as on a real bus.
   void receive(const CanFrame& f, long k, double t, Expected* named) {
+    if (auth_.on() && can::is_sync_frame(f)) {  // the authentication's sync protocol, outside the accounting
+      on_sync(f, t);
+      return;
+    }
     log(t, f);
     const FrameTag tag = svfc::app::tag_of(f);
     delivered_.clear();
@@ -297,6 +315,56 @@ class HilSession {
     for (const CanFrame& g : delivered_) to_nodes(g, t, k);
   }
 
+  /// A freshness-sync frame (authentication): requests answered, answers accepted, at once.
+  void on_sync(const CanFrame& f, double t) {
+    log(t, f);
+    meter_.record_sync(f);
+    ++acc_.sync_received;
+    svfc::hal::can::SecureLink::Delivery d;
+    (void)auth_.accept(f, d);
+    send_sync(t);
+  }
+  /// The nodes' sync requests due now and their pending answers.
+  void send_sync(double t) {
+    CanFrame out[2 * svfc::hal::can::SecureLink::kOutboxFrames];
+    const std::size_t n = auth_.sync_frames(mono_ns() / 1000U, out, std::size(out));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (bus_.send(out[i]) != svfc::Status::ok) continue;
+      log(t, out[i]);
+      meter_.record_sync(out[i]);
+      ++acc_.sync_sent;
+    }
+  }
+
+  /// Lockstep with authentication: instead of waiting for svfc's ready alone, run the start-up handshake
+  /// (secured.hpp) until svfc is ready (its receivers synchronised) and the nodes' receivers are too.
+  void auth_handshake(FirmwareProcess& fw) {
+    const std::uint64_t give_up = mono_ns() + static_cast<std::uint64_t>(opt_.peer_timeout_s * 1e9);
+    bool ready = false;
+    while (true) {
+      for (CanFrame f; bus_.receive(f) == svfc::Status::ok;) {
+        if (!f.error && can::is_sync_frame(f)) on_sync(f, 0.0);
+      }
+      send_sync(0.0);
+      svfc::app::LockstepAck a;
+      if (!ready && fw.try_ack(a, -1)) {
+        if (a.step != svfc::app::kLockstepReady) throw std::runtime_error("the firmware did not report ready");
+        ready = true;
+      }
+      if (ready && auth_.handshake_done()) return;
+      if (mono_ns() > give_up || (!ready && !fw.alive())) {
+        throw DeadPeerError(
+            std::string("the authentication handshake did not complete within ") + number_text(opt_.peer_timeout_s) +
+            " s (" + (ready ? "svfc is synchronised" : "svfc is not synchronised") + ", the nodes " +
+            (auth_.handshake_done() ? "are" : "are not") + "; " +
+            std::to_string(auth_.link()->counters().rejects.total()) +
+            " sync frames rejected: the same key on both ends?)" + (fw.alive() ? "" : ": " + fw.describe()));
+      }
+      pollfd p[2] = {{fw.sync_fd(), POLLIN, 0}, {bus_.fd(), POLLIN, 0}};
+      (void)::poll(p, 2, 20);
+    }
+  }
+
   static bool is_firmware_id(const CanFrame& f) {
     return !f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId);
   }
@@ -322,8 +390,12 @@ class HilSession {
       ++acc_.to_dead_nodes;
       return;
     }
-    const ActuatorNodes::Outcome o = nodes_.handle(f, t);
-    if (o == ActuatorNodes::Outcome::accepted || o == ActuatorNodes::Outcome::keepalive) last_act_ = f;
+    svfc::hal::can::SecureLink::Delivery d;
+    if (auth_.accept(f, d) != svfc::Status::ok) return;  // not authentic or not fresh: counted by the link
+    for (std::size_t i = 0; i < d.n; ++i) {
+      const ActuatorNodes::Outcome o = nodes_.handle(d.frames[i], t);
+      if (o == ActuatorNodes::Outcome::accepted || o == ActuatorNodes::Outcome::keepalive) last_act_ = d.frames[i];
+    }
   }
 
   void finish_step(long k, double t, const svfc::app::LockstepAck* ack, bool event) {
@@ -357,7 +429,7 @@ class HilSession {
     for (std::uint8_t i = 0; i < 5; ++i) {
       CanFrame f;
       if (can::encode(can::ActuatorCommand{i, u(i), false}, base_ctr_[i], f) == svfc::Status::ok)
-        meter_.record_baseline(f);
+        meter_.record_baseline(auth_.secure_baseline(f));
       base_ctr_[i] = static_cast<std::uint8_t>((base_ctr_[i] + 1U) & 0x0FU);
     }
   }
@@ -381,12 +453,17 @@ class HilSession {
   }
 
   void run_lockstep(FirmwareProcess& fw) {
-    svfc::app::LockstepAck ready = await_ack(fw, -1);
-    if (ready.step != svfc::app::kLockstepReady) throw std::runtime_error("the firmware did not report ready");
+    if (auth_.on()) {
+      auth_handshake(fw);
+    } else {
+      svfc::app::LockstepAck ready = await_ack(fw, -1);
+      if (ready.step != svfc::app::kLockstepReady) throw std::runtime_error("the firmware did not report ready");
+    }
     pending_rx_.clear();
     const double dt = loop_.dt();
     for (long k = 0; k < loop_.steps(); ++k) {
       const double t = static_cast<double>(k) * dt;
+      if (auth_.on()) send_sync(t);  // a receiver that lost its freshness (faults) asks again
       emit(k, t);
       fw.send_tick(tick_);
       const svfc::app::LockstepAck a = await_ack(fw, k);
@@ -430,8 +507,10 @@ class HilSession {
       if (!fw.alive()) throw DeadPeerError("the firmware exited at start-up: " + fw.describe());
       CanFrame f;
       if (bus_.wait_readable(50000) == svfc::Status::ok && bus_.receive(f) == svfc::Status::ok) {
-        up = f.id == can::kFirmwareStatusId;
+        up = f.id == can::kFirmwareStatusId && !f.extended;
+        if (auth_.on() && can::is_sync_frame(f)) on_sync(f, 0.0);
       }
+      if (auth_.on()) send_sync(0.0);
     }
     if (!up) {
       throw DeadPeerError("the firmware sent no status frame within " + number_text(opt_.peer_timeout_s) + " s on " +
@@ -457,6 +536,7 @@ class HilSession {
         throw DeadPeerError("no firmware status frame for " + number_text(opt_.peer_timeout_s) + " s at step " +
                             std::to_string(k));
       }
+      if (auth_.on()) send_sync(t);
       emit(k, t);
       finish_step(k, t, nullptr, event);
       if (std::chrono::steady_clock::now() > next + period) ++acc_.simulator_deadline_misses;
@@ -525,6 +605,10 @@ class HilSession {
                      {"babbled", fc.babbled}};
     if (acc_.feedback_sent > 0) can["accounting"]["simulator_to_firmware"]["feedback_sent"] = acc_.feedback_sent;
     can["firmware_rx_rejected_last_status"] = acc_.firmware_rejected_last_status;
+    if (auth_.on()) {
+      can["authentication"] = {{"nodes", auth_.json()},
+                               {"sync_frames", {{"sent", acc_.sync_sent}, {"received", acc_.sync_received}}}};
+    }
     can["sensor_tx_failures"] = acc_.sensor_tx_failures;
     const svfc::hal::BusCounters b = bus_.counters();
     can["simulator_bus"] = {{"tx_dropped", b.tx_dropped},
@@ -543,7 +627,8 @@ class HilSession {
     tx.setf(std::ios::fixed);
     tx.precision(2);
     tx << "  CAN traffic on " << opt_.ifname << " (" << (opt_.timing == Timing::lockstep ? "lockstep" : "realtime")
-       << ", " << opt_.bitrate_bit_s / 1e3 << " kbit/s nominal" << (opt_.can_fd ? ", CAN FD" : "") << ")\n"
+       << ", " << opt_.bitrate_bit_s / 1e3 << " kbit/s nominal" << (opt_.can_fd ? ", CAN FD" : "")
+       << (auth_.on() ? ", authenticated frames" : "") << ")\n"
        << meter_.table(duration, opt_.bitrate_bit_s, opt_.data_bitrate_bit_s) << "    foreign frames      "
        << acc_.foreign_sent << " (" << acc_.malformed_sent << " malformed); rejected by the actuator nodes "
        << nc.rejects.total() << ", by the firmware " << acc_.firmware_rejected_last_ack << "\n";
@@ -551,6 +636,13 @@ class HilSession {
       tx << "    faults              sensor lost " << fc.lost[0] << " of " << fc.offered[0] << ", firmware frames lost "
          << fc.lost[1] << " of " << fc.offered[1] << ", silenced " << acc_.sensor_silenced << ", babbled " << fc.babbled
          << "\n";
+    }
+    if (auth_.on()) {
+      const svfc::hal::can::SecureLinkCounters& ac = auth_.link()->counters();
+      tx << "    authentication      nodes verified " << ac.verified_frames << ", rejected " << ac.rejects.total()
+         << " (bad_mac " << ac.rejects.of(svfc::Status::bad_mac) << ", replayed "
+         << ac.rejects.of(svfc::Status::replayed) << "); sync frames " << acc_.sync_sent << " sent, "
+         << acc_.sync_received << " received\n";
     }
     tx << "    sensor->actuator    median " << static_cast<double>(latency_ns_.quantile(0.5)) * 1e-3 << " us, p99 "
        << static_cast<double>(latency_ns_.quantile(0.99)) * 1e-3 << " us\n";
@@ -569,6 +661,7 @@ class HilSession {
   SensorNode sensor_;
   std::array<CanFrame, 5> reports_{};
   FaultInjector faults_;
+  NodeAuth auth_;
   TrafficMeter meter_;
   std::unique_ptr<CandumpLog> log_;
   svfc::core::ReferenceGenerator<double> reference_;

@@ -260,6 +260,9 @@ template <typename T> class ControlNode {
   void stamp_sample(std::uint64_t k) noexcept { sample_step_ = k; }
 
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
+  /// Rejections counted below the node (the authentication layer, hal/can/secured.hpp) that FC_STATUS's
+  /// rx_rejected includes; the counts must outlive the node. Null: the node's own only.
+  void set_extra_rejects(const RejectCounts* extra) noexcept { extra_rejects_ = extra; }
   [[nodiscard]] const core::StepResult<T>& last_result() const noexcept { return controller_.last(); }
   /// The sample sequence number of the last complete sample (SENS_ATTITUDE.SampleSeq, modulo 256).
   [[nodiscard]] std::uint16_t last_sample_seq() const noexcept { return sample_seq_; }
@@ -419,7 +422,7 @@ template <typename T> class ControlNode {
                                         (last_status_ == Status::sample_stale ? hal::can::kModeSampleStale : 0U) |
                                         (last_status_ != Status::ok ? hal::can::kModeHolding : 0U));
     st.events = static_cast<std::uint16_t>(counters_.events & 0xFFFFU);
-    const std::uint32_t rej = counters_.rejects.total();
+    const std::uint32_t rej = counters_.rejects.total() + (extra_rejects_ != nullptr ? extra_rejects_->total() : 0U);
     st.rx_rejected = static_cast<std::uint16_t>(rej > 0xFFFFU ? 0xFFFFU : rej);
     hal::CanFrame f;
     (void)hal::can::encode(st, status_ctr_, f);
@@ -442,6 +445,7 @@ template <typename T> class ControlNode {
   double dt_s_;
   bool trigger_enabled_;
   NodeCounters counters_{};
+  const RejectCounts* extra_rejects_ = nullptr;
 
   hal::can::SensorAttitude att_{};
   hal::can::SensorRates rate_{};

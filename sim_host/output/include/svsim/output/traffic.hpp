@@ -28,6 +28,11 @@ class TrafficMeter {
   void record(const svfc::hal::CanFrame& f, FrameKind kind);
   /// The periodic baseline: the held command sent every step as actuator frames (exact bits).
   void record_baseline(const svfc::hal::CanFrame& f);
+  /// A freshness-sync frame of authenticated runs (hal/can/secured.hpp: the start-up handshake, resyncs):
+  /// reported apart (`sync_frames`, `bits.sync`, only when there are any), not in the load figures, which
+  /// describe the steady state (a start-up handshake is 33 frames once: 11 requests, 11 two-frame answers).
+  void record_sync(const svfc::hal::CanFrame& f);
+  [[nodiscard]] std::uint64_t sync_frames() const { return sync_frames_; }
   /// The `can` member of summary.json: frames, payload bytes and bits per ID and per kind, bus load at the
   /// nominal bitrate, the periodic baseline and the reduction against it.
   /// With FD frames also `data_bitrate_bit_s`, `fd_frames`, `bits.data_phase` and `sensor_bus_load_percent`.
@@ -62,6 +67,7 @@ class TrafficMeter {
   std::map<std::uint32_t, PerId> by_id_;
   std::map<FrameKind, PerId> by_kind_;
   std::uint64_t baseline_frames_ = 0, baseline_bits_ = 0;
+  std::uint64_t sync_frames_ = 0, sync_bits_ = 0;
   static constexpr std::size_t kActuators = 5;
   /// Per actuator (0 cavitator, 1-4 fins): triggered command frames, keepalive frames, periodic baseline.
   std::uint64_t commands_[kActuators]{}, keepalives_[kActuators]{}, baseline_by_actuator_[kActuators]{};

@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "svsim/config/sim_config.hpp"
+#include "svsim/runners/auth.hpp"
 #include "svsim/nodes/nodes.hpp"
 #include "svsim/output/step_record.hpp"
 #include "svsim/scenarios/scenario.hpp"
@@ -26,6 +27,9 @@ struct ClosedLoopOptions {
   /// A CAN FD bus (codec runs): the sensor sample as one SENS_SAMPLE_FD frame with BRS (protocol.hpp).
   bool can_fd = false;
   double data_bitrate_bit_s = 5e6;  ///< CAN FD data-phase bit rate for the bus load, bit/s.
+  /// Authenticated frames (codec runs; hal/can/secured.hpp): both ends keyed, the start-up handshake before
+  /// step 0, then the same run with secured frames (the trace is unchanged; the bits are not).
+  AuthOptions auth{};
 };
 
 /// Called once per control step, in order.

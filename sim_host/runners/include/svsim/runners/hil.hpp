@@ -39,6 +39,8 @@ struct HilOptions {
   std::vector<std::string> firmware_args;  ///< Extra arguments for svfc.
   double peer_timeout_s = 10.0;            ///< A silent peer is dead after this long (DeadPeerError).
   double grace_s = 1.0;                    ///< Lockstep: how long a named frame may take to arrive.
+  /// Authenticated frames: the simulator's nodes secure and verify; svfc gets --auth-key and its epoch file.
+  AuthOptions auth{};
 };
 
 /// The firmware process died or stopped answering (svsim exit code 5).
