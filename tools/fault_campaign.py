@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """The bus fault campaign of docs/reliability.md, in one command (it needs vcan0: run it in the VM):
 
-    bash scripts/vcan-vm.sh -- /usr/bin/python3 tools/fault_campaign.py [--duration 5] [--out build/fault_campaign]
+    bash scripts/vcan-vm.sh -- /usr/bin/python3 tools/fault_campaign.py [--duration 5] [--out build/fault_campaign] [--auth]
 
 Every fault class of `svsim hil --fault` at three levels (1 %, 5 %, 20 % where it is a probability; three
 delays, babble rates and outage lengths otherwise), with the flyable profile and the servo model on
@@ -18,6 +18,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -63,6 +64,8 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "build/fault_campaign"))
     ap.add_argument("--duration", type=float, default=5.0)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--auth", action="store_true",
+                    help="authenticated frames (--auth-key): a throw-away key and epoch files in OUT/keys")
     a = ap.parse_args()
     if not (a.duration >= 1.5 and math.isfinite(a.duration)):
         print("fault_campaign: --duration must be at least 1.5 s (errors are taken after 1 s)", file=sys.stderr)
@@ -73,6 +76,11 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     base = [a.svsim, "hil", "--scenario", "pitch-sine", "--profile", "flyable", "--actuator", "servo",
             "--duration", f"{a.duration:g}", "--fault-seed", str(a.seed), "--quiet", "--no-candump"]
+    if a.auth:
+        keys = os.path.join(a.out, "keys")
+        shutil.rmtree(keys, ignore_errors=True)
+        subprocess.run(["bash", os.path.join(ROOT, "scripts/auth-provision.sh"), keys], check=True, capture_output=True)
+        base += ["--auth-key", os.path.join(keys, "bus.key"), "--auth-epoch-dir", keys]
     rows, clean = [], None
     all_cases = cases()
     t0 = time.time()
@@ -102,7 +110,10 @@ def main():
             row["sensor_lost"] = fl["sensor"]["lost"] + sim["silenced"]
             row["missing_at_fw"] = sim["missing_at_firmware"]
             row["fw_rejected"] = sim["firmware_rejected"]
-            row["nodes_rejected"] = c["actuator_nodes"]["rejected_total"]
+            # With authentication the nodes' rejections include their link's (bad_mac, replayed, ...); the
+            # firmware's (its acknowledgements' count) include its link's already.
+            row["nodes_rejected"] = c["actuator_nodes"]["rejected_total"] + (
+                c["authentication"]["nodes"]["rejected_total"] if "authentication" in c else 0)
             row["timeouts"] = c["actuator_nodes"]["timeouts_to_neutral"]
             held = s.get("held_steps", {})
             row["stale"] = held.get("sample_stale", 0)

@@ -11,8 +11,10 @@
 //   genuine frames   a genuine command, report or sample reaches the other end exactly as the codec wrote it,
 //                    unless a foreign frame verified by chance since the last sync (a MAC collision, 2^-24 for
 //                    a command: then that data ID is exempt until the next sync exchange), or the sender has
-//                    used up the receiver's window since its last accepted frame (lost frames, and answers to
-//                    forged sync requests, each of which consumes a freshness value);
+//                    used up the receiver's window with lost frames since its last accepted one; answers to
+//                    (forged) sync requests consume no freshness, so they never count;
+//   default-deny     the firmware never hands on a sample frame of the other bus format (the classic ones
+//                    and SENS_AUTH on CAN FD, SENS_SAMPLE_FD on classic CAN);
 //   sync             after an exchange both ends are synchronised;
 //   no crash, no sanitizer report, no unbounded work.
 #include <array>
@@ -92,9 +94,7 @@ class Run {
   /// accept() with the counting invariant; returns its status.
   Status take(can::SecureLink& l, const CanFrame& f, can::SecureLink::Delivery& d) {
     const std::uint32_t before = l.counters().rejects.total();
-    const std::uint64_t answers = l.counters().sync_answers;
     const Status s = l.accept(f, d);
-    if (l.counters().sync_answers != answers) consumed(f.id & svfc::hal::kMaxStandardId);  // a value used up
     const std::uint32_t after = l.counters().rejects.total();
     if (s == Status::ok) {
       FUZZ_CHECK(after == before, "ok counted as a rejection: " + frame_text(f));
@@ -117,6 +117,11 @@ class Run {
                                (at_nodes ? can::is_actuator_id(in.id)
                                          : can::is_feedback_id(in.id) ||
                                                (fd_ ? in.id == can::kSensorSampleFdId : in.id == can::kSensorAuthId));
+    const bool other_format =
+        !in.extended && !in.error &&
+        (fd_ ? (in.id >= can::kSensorAttitudeId && in.id <= can::kSensorPsiVelocityId) || in.id == can::kSensorAuthId
+             : in.id == can::kSensorSampleFdId);
+    FUZZ_CHECK(at_nodes || !other_format, "the other format's sample frame was handed on: " + frame_text(in));
     if (!verified_here) {
       FUZZ_CHECK(d.n == 1 && g.id == in.id && g.len == in.len && g.data == in.data && g.fd == in.fd,
                  "a frame this end does not verify was changed: " + frame_text(in) + " -> " + frame_text(g));

@@ -482,6 +482,46 @@ TEST(SecOc, FreshnessNeverRepeatsAndStopsAtItsLimit) {
   EXPECT_EQ(tx.sync_message(nullptr, 0, sync), Status::out_of_range);
 }
 
+TEST(SecOc, AChallengedSyncAtTheReceiversOwnFreshnessEndsARunOfRejections) {
+  HostCmac te, re;
+  ASSERT_EQ(te.set_key(kRfcKey), Status::ok);
+  ASSERT_EQ(re.set_key(kRfcKey), Status::ok);
+  Sender tx(te, kCmdId, kActuatorProfile, FreshnessCounter::for_epoch(2));
+  Receiver rx(re, kCmdId, kActuatorProfile);
+  rx.restore(std::uint64_t{2} << 32U);
+  CanFrame f = command_frame(1);
+  ASSERT_EQ(tx.protect(f), Status::ok);
+  ASSERT_EQ(rx.verify(f), Status::ok);
+  // Garbage from elsewhere: four rejections, the receiver asks for a sync though it is in step.
+  for (std::uint8_t i = 0; i < Receiver::kResyncAfterRejections; ++i) {
+    CanFrame g = f;
+    g.data[2] = static_cast<std::uint8_t>(g.data[2] ^ (1U << i));
+    EXPECT_NE(rx.verify(g), Status::ok);
+  }
+  ASSERT_TRUE(rx.needs_sync());
+  // The sender's answer names its last used value, which is the receiver's: authentic by the challenge.
+  const std::uint8_t nonce[8] = {9, 9, 9, 9, 0, 0, 0, 1};
+  std::uint8_t msg[kSyncMessageBytes];
+  ASSERT_EQ(authenticate(te, kSyncProfile, kCmdId | kSyncDataId, nonce, sizeof nonce, tx.freshness().last_used(), msg,
+                         sizeof msg),
+            Status::ok);
+  EXPECT_EQ(rx.accept_sync(msg, sizeof msg, nonce, sizeof nonce), Status::ok);
+  EXPECT_FALSE(rx.needs_sync());
+  EXPECT_EQ(rx.last_freshness(), (std::uint64_t{2} << 32U) + 1U);
+  EXPECT_EQ(rx.accept_sync(msg, sizeof msg, nonce, sizeof nonce), Status::replayed) << "not asking any more";
+  // An unchallenged one at the same value never counts as a proof.
+  for (std::uint8_t i = 0; i < Receiver::kResyncAfterRejections; ++i) {
+    CanFrame g = f;
+    g.data[3] = static_cast<std::uint8_t>(g.data[3] ^ (1U << i));
+    EXPECT_NE(rx.verify(g), Status::ok);
+  }
+  ASSERT_EQ(authenticate(te, kSyncProfile, kCmdId | kSyncDataId, static_cast<const Segment*>(nullptr), 0,
+                         tx.freshness().last_used(), msg, sizeof msg),
+            Status::ok);
+  EXPECT_EQ(rx.accept_sync(msg, sizeof msg, nullptr, 0), Status::replayed);
+  EXPECT_TRUE(rx.needs_sync());
+}
+
 TEST(SecOc, UnsynchronisedReceiverAcceptsOnlyAChallengedSync) {
   HostCmac te, re;
   ASSERT_EQ(te.set_key(kRfcKey), Status::ok);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -80,6 +81,14 @@ CanFrame command(std::uint8_t index, double rad, std::uint8_t ctr) {
   return f;
 }
 
+std::array<CanFrame, 3> sample_frames(double phi, std::uint8_t ctr) {
+  std::array<CanFrame, 3> f{};
+  EXPECT_EQ(encode(SensorAttitude{phi, -0.02, 7, false}, ctr, f[0]), Status::ok);
+  EXPECT_EQ(encode(SensorRates{0.1, 0.2, -0.3, false}, ctr, f[1]), Status::ok);
+  EXPECT_EQ(encode(SensorPsiVelocity{0.5, 1.0, -2.0, false}, ctr, f[2]), Status::ok);
+  return f;
+}
+
 TEST(SecureLink, ASecuredCommandIsTheCodecFrameWithItsCrcByteReplacedByFreshnessAndAMacBehind) {
   Pair p(false, 7, 9);
   handshake(p);
@@ -89,8 +98,8 @@ TEST(SecureLink, ASecuredCommandIsTheCodecFrameWithItsCrcByteReplacedByFreshness
   ASSERT_EQ(p.fw.protect(f, auth, has_auth), Status::ok);
   EXPECT_FALSE(has_auth);
   ASSERT_EQ(f.len, 8);
-  // Freshness: epoch 7 starts at 7 << 32; the sync answer consumed the first value, this frame the second.
-  const std::uint64_t fv = (std::uint64_t{7} << 32U) + 2U;
+  // Freshness: epoch 7 starts at 7 << 32; the sync answer consumed none, so this frame has the first value.
+  const std::uint64_t fv = (std::uint64_t{7} << 32U) + 1U;
   EXPECT_EQ(f.data[0], fv & 0xFFU);
   for (int i = 1; i <= 4; ++i) EXPECT_EQ(f.data[static_cast<std::size_t>(i)], plain.data[static_cast<std::size_t>(i)]);
   const secoc::Mac mac = expected_mac(0x0A2, {plain.data[1], plain.data[2], plain.data[3], plain.data[4]}, fv);
@@ -166,11 +175,12 @@ TEST(SecureLink, LostFramesWithinTheWindowAreAbsorbedBeyondItTheReceiverAsksForA
   for (int i = 0; i < 32; ++i) (void)sent(0);
   for (int i = 0; i < 4; ++i) EXPECT_EQ(p.nodes.accept(sent(2), d), Status::bad_mac);
   EXPECT_FALSE(p.nodes.synchronised());
-  const std::vector<CanFrame> req = requests(p.nodes, 1000);
+  EXPECT_TRUE(requests(p.nodes, 50000).empty()) << "at most one request per sync_retry_us (the handshake's at 0)";
+  const std::vector<CanFrame> req = requests(p.nodes, 100000);
   ASSERT_EQ(req.size(), 1U);
   EXPECT_EQ(req[0].id, sync_id(SyncKind::request, 0x0A3));
   EXPECT_TRUE(req[0].extended);
-  EXPECT_TRUE(requests(p.nodes, 2000).empty());  // not repeated before sync_retry_us
+  EXPECT_TRUE(requests(p.nodes, 150000).empty());  // not repeated before sync_retry_us
   (void)deliver(p.nodes, deliver(p.fw, req));
   EXPECT_TRUE(p.nodes.synchronised());
   EXPECT_EQ(p.nodes.accept(sent(3), d), Status::ok);
@@ -195,6 +205,100 @@ TEST(SecureLink, ASyncAnswerCannotBeReplayedAndAnUnchallengedOneDoesNotSynchroni
   EXPECT_EQ(p.nodes.counters().rejects.of(Status::replayed), 5U);
 }
 
+TEST(SecureLink, ForgedSyncRequestsCostTheSenderNoFreshness) {
+  Pair p(false, 8, 9);
+  handshake(p);
+  const auto sent = [&p]() {
+    CanFrame f = command(1, 0.02, 0), auth;
+    bool has_auth = false;
+    EXPECT_EQ(p.fw.protect(f, auth, has_auth), Status::ok);
+    return f;
+  };
+  SecureLink::Delivery d;
+  ASSERT_EQ(p.nodes.accept(sent(), d), Status::ok);
+  // 1000 forged requests for the command (unauthenticated: anyone may send one). Each is answered, with the
+  // sender's last used value; none is used up, so the next command is the very next value.
+  CanFrame req;
+  req.id = sync_id(SyncKind::request, 0x0A1);
+  req.extended = true;
+  req.len = 8;
+  for (int i = 0; i < 1000; ++i) {
+    req.data[0] = static_cast<std::uint8_t>(i);
+    ASSERT_EQ(p.fw.accept(req, d), Status::ok);
+    CanFrame out[SecureLink::kOutboxFrames];
+    ASSERT_EQ(p.fw.take_outbox(out, SecureLink::kOutboxFrames), 2U);
+    // SYNC_FV carries the complete freshness: epoch 8, one command sent.
+    std::uint64_t fv = 0;
+    for (std::size_t b = 0; b < 8; ++b) fv = (fv << 8U) | out[0].data[b];
+    ASSERT_EQ(fv, (std::uint64_t{8} << 32U) + 1U);
+    ASSERT_EQ(out[0].id, sync_id(SyncKind::freshness, 0x0A1));
+  }
+  const CanFrame next = sent();
+  EXPECT_EQ(next.data[0], 2U) << "freshness 8 << 32 | 2: nothing consumed by the answers";
+  EXPECT_EQ(p.nodes.accept(next, d), Status::ok);
+}
+
+TEST(SecureLink, NoncesAreUnpredictableAndAnOldAnswerDoesNotSynchroniseARebootedReceiver) {
+  // Same epoch, different keys: different nonces (they are MACs, not the counter).
+  Pair a(false, 5, 5), b(false, 5, 5, kOtherKey);
+  const std::vector<CanFrame> ra = requests(a.nodes, 0), rb = requests(b.nodes, 0);
+  ASSERT_EQ(ra.size(), 5U);
+  ASSERT_EQ(rb.size(), 5U);
+  std::array<std::uint8_t, 8> counter_nonce{};  // what a counter nonce would be: 5 << 32 | 1, big-endian
+  counter_nonce[3] = 5;
+  counter_nonce[7] = 1;
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_NE(ra[i].data, rb[i].data) << i;
+    EXPECT_FALSE(std::equal(counter_nonce.begin(), counter_nonce.end(), ra[i].data.begin())) << i;
+  }
+  // The nonce is the first 8 bytes of CMAC(K, kNonceDataId | data ID || counter): derived with the primitive.
+  const secoc::Mac m = expected_mac(kNonceDataId | 0x0A0, {}, (std::uint64_t{5} << 32U) + 1U);
+  EXPECT_TRUE(std::equal(m.begin(), m.begin() + 8, ra[0].data.begin()));
+  // An eavesdropper keeps an answer; the receiver reboots (a new link, a new epoch) and asks again: the
+  // old answer names the old nonce and is refused; the genuine answer to the new request is accepted.
+  const std::vector<CanFrame> old_answer = deliver(a.fw, ra);
+  secoc::PortableCmac c;
+  ASSERT_EQ(c.set_key(kKey), Status::ok);
+  SecureLink rebooted(c, {LinkRole::nodes, false, 6, 100000});
+  const std::vector<CanFrame> fresh = requests(rebooted, 0);
+  (void)deliver(rebooted, old_answer);
+  EXPECT_FALSE(rebooted.synchronised());
+  EXPECT_EQ(rebooted.counters().rejects.of(Status::bad_mac), 5U);
+  (void)deliver(rebooted, deliver(a.fw, fresh));
+  EXPECT_TRUE(rebooted.synchronised());
+}
+
+TEST(SecureLink, AnAnswerToTheRequestBeforeARetryIsStillAccepted) {
+  Pair p(false, 2, 3);
+  const std::vector<CanFrame> first = requests(p.nodes, 0);
+  const std::vector<CanFrame> answer = deliver(p.fw, first);  // in flight while the receiver retries
+  const std::vector<CanFrame> retry = requests(p.nodes, 100000);
+  ASSERT_EQ(retry.size(), 5U);
+  EXPECT_NE(retry[0].data, first[0].data);
+  (void)deliver(p.nodes, answer);
+  EXPECT_TRUE(p.nodes.synchronised());
+  EXPECT_EQ(p.nodes.counters().rejects.total(), 0U);
+}
+
+TEST(SecureLink, TheFirmwareRefusesTheOtherBusFormatsSampleFrames) {
+  // ControlNode assembles a sample from either format; the link must not let the unverified one through.
+  Pair fd(true, 1, 2), classic(false, 1, 2);
+  handshake(fd);
+  handshake(classic);
+  const std::array<CanFrame, 3> s = sample_frames(0.1, 3);
+  SecureLink::Delivery d;
+  for (const CanFrame& f : s) EXPECT_EQ(fd.fw.accept(f, d), Status::bad_format) << f.id;
+  CanFrame auth;
+  auth.id = kSensorAuthId;
+  auth.len = 8;
+  EXPECT_EQ(fd.fw.accept(auth, d), Status::bad_format);
+  SensorSampleFd m{};
+  CanFrame plain;
+  ASSERT_EQ(encode(m, 0, plain), Status::ok);
+  EXPECT_EQ(classic.fw.accept(plain, d), Status::bad_format);
+  EXPECT_EQ(d.n, 0U);
+}
+
 TEST(SecureLink, AnotherKeyNeverSynchronises) {
   Pair p(false, 1, 1, kOtherKey);
   handshake(p);
@@ -202,14 +306,6 @@ TEST(SecureLink, AnotherKeyNeverSynchronises) {
   EXPECT_FALSE(p.fw.synchronised());
   EXPECT_EQ(p.nodes.counters().rejects.of(Status::bad_mac), 5U);
   EXPECT_EQ(p.fw.counters().rejects.of(Status::bad_mac), 6U);
-}
-
-std::array<CanFrame, 3> sample_frames(double phi, std::uint8_t ctr) {
-  std::array<CanFrame, 3> f{};
-  EXPECT_EQ(encode(SensorAttitude{phi, -0.02, 7, false}, ctr, f[0]), Status::ok);
-  EXPECT_EQ(encode(SensorRates{0.1, 0.2, -0.3, false}, ctr, f[1]), Status::ok);
-  EXPECT_EQ(encode(SensorPsiVelocity{0.5, 1.0, -2.0, false}, ctr, f[2]), Status::ok);
-  return f;
 }
 
 TEST(SecureLink, TheClassicSampleIsHeldUntilItsAuthenticatorVerifiesThenDeliveredInOrder) {
@@ -227,7 +323,7 @@ TEST(SecureLink, TheClassicSampleIsHeldUntilItsAuthenticatorVerifiesThenDelivere
   ASSERT_EQ(auth.id, kSensorAuthId);
   ASSERT_EQ(auth.len, 8);
   // SENS_AUTH = [freshness (2, big-endian) | MAC (6)] over data ID 0x114, the three payloads, the freshness.
-  const std::uint64_t fv = (std::uint64_t{12} << 32U) + 2U;  // after the sync answer
+  const std::uint64_t fv = (std::uint64_t{12} << 32U) + 1U;  // the first value (the sync answer used none)
   EXPECT_EQ(auth.data[0], (fv >> 8U) & 0xFFU);
   EXPECT_EQ(auth.data[1], fv & 0xFFU);
   std::vector<std::uint8_t> pdu;
@@ -280,7 +376,7 @@ TEST(SecureLink, TheCanFdSampleCarriesItsOwnEightyBitMacIn32Bytes) {
   EXPECT_FALSE(has_auth);
   ASSERT_EQ(f.len, 32);
   EXPECT_TRUE(f.fd);
-  const std::uint64_t fv = (std::uint64_t{22} << 32U) + 2U;
+  const std::uint64_t fv = (std::uint64_t{22} << 32U) + 1U;
   EXPECT_EQ(f.data[20], (fv >> 8U) & 0xFFU);
   EXPECT_EQ(f.data[21], fv & 0xFFU);
   const secoc::Mac mac = expected_mac(kSensorSampleFdId, {plain.data.begin(), plain.data.begin() + 20}, fv);

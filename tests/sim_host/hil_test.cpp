@@ -385,6 +385,8 @@ TEST(Hil, AuthenticatedLockstepMatchesTheInProcessAuthenticatedRunAndChangesOnly
     const nlohmann::json sh = load(h + "/summary.json"), sp = load(p + "/summary.json");
     const nlohmann::json& a = sh["can"]["authentication"]["nodes"];
     EXPECT_EQ(a["rejected_total"], 0) << a.dump();
+    // svfc's own count (its node's and its link's rejections, in every acknowledgement): nothing refused.
+    EXPECT_EQ(sh["can"]["accounting"]["simulator_to_firmware"]["firmware_rejected"], 0);
     // Every command and keepalive the nodes took came through verification; nothing was refused.
     const long taken =
         sh["can"]["actuator_nodes"]["accepted"].get<long>() + sh["can"]["actuator_nodes"]["keepalives"].get<long>();

@@ -57,7 +57,8 @@ CanFrame sync_frame(SyncKind k, std::uint32_t data_id, const std::uint8_t* data)
 }  // namespace
 
 SecureLink::SecureLink(secoc::Cmac& cmac, const SecureLinkConfig& cfg) noexcept
-    : cfg_(cfg),
+    : cmac_(cmac),
+      cfg_(cfg),
       valid_(cfg.epoch != 0),
       tx_(make_senders(cmac, ids_for(cfg, true), cfg.epoch, std::make_index_sequence<kMaxChannels>{})),
       rx_(make_receivers(cmac, ids_for(cfg, false), std::make_index_sequence<kMaxChannels>{})),
@@ -179,12 +180,18 @@ Status SecureLink::on_sync(const CanFrame& f) noexcept {
   if (kind == SyncKind::request) {
     const int t = tx_index(data_id);
     if (t < 0) return Status::ok;  // another node's data ID
-    std::uint8_t msg[secoc::kSyncMessageBytes];
-    const Status s = tx_[static_cast<std::size_t>(t)].sync_message(f.data.data(), 8, msg);
-    if (s != Status::ok) return s;
     if (outbox_n_ + 2 > outbox_.size()) {
-      ++counters_.outbox_overflows;
-      return Status::tx_queue_full;
+      ++counters_.sync_answers_dropped;
+      return Status::ok;  // the requester asks again
+    }
+    // The sync message of Sender::sync_message() for the last used value, consuming none (secured.hpp).
+    const secoc::Sender& tx = tx_[static_cast<std::size_t>(t)];
+    const secoc::Segment challenge{f.data.data(), 8};
+    std::uint8_t msg[secoc::kSyncMessageBytes];
+    if (secoc::authenticate(cmac_, secoc::kSyncProfile, data_id | secoc::kSyncDataId, &challenge, 1,
+                            tx.freshness().last_used(), msg, sizeof msg) != Status::ok) {
+      ++counters_.sync_answers_dropped;
+      return Status::ok;
     }
     outbox_[outbox_n_++] = sync_frame(SyncKind::freshness, data_id, msg);
     outbox_[outbox_n_++] = sync_frame(SyncKind::mac, data_id, msg + 8);
@@ -205,12 +212,20 @@ Status SecureLink::on_sync(const CanFrame& f) noexcept {
   std::uint8_t msg[secoc::kSyncMessageBytes];
   std::memcpy(msg, st.freshness_part.data(), 8);
   std::memcpy(msg + 8, f.data.data(), 8);
-  // Verified against the outstanding nonce, or the last one (so an answer that comes again is a replay);
-  // an unchallenged sync only when this receiver never asked.
-  const Status s = st.has_nonce ? rx_[static_cast<std::size_t>(r)].accept_sync(msg, sizeof msg, st.nonce.data(), 8)
-                                : rx_[static_cast<std::size_t>(r)].accept_sync(msg, sizeof msg, nullptr, 0);
+  if (!st.has_nonce) return reject(Status::replayed);  // never asked: an unchallenged sync could be an old one
+  // An answer to the last nonce, or to the one before (a retry may have crossed the answer on the bus).
+  std::uint64_t fv = 0;
+  for (std::size_t b = 0; b < 8; ++b) fv = (fv << 8U) | msg[b];
+  const std::uint8_t* nonce = st.nonce.data();
+  if (st.has_previous) {
+    const secoc::Segment seg{st.nonce.data(), 8};
+    if (secoc::check_mac(cmac_, secoc::kSyncProfile, data_id | secoc::kSyncDataId, &seg, 1, fv, msg + 8) !=
+        Status::ok) {
+      nonce = st.previous.data();
+    }
+  }
+  const Status s = rx_[static_cast<std::size_t>(r)].accept_sync(msg, sizeof msg, nonce, 8);
   if (s != Status::ok) return reject(s);
-  st.requested = false;
   ++counters_.syncs_accepted;
   return Status::ok;
 }
@@ -219,6 +234,11 @@ Status SecureLink::accept(const CanFrame& f, Delivery& d) noexcept {
   d.n = 0;
   if (!valid_) return Status::invalid_argument;
   if (is_sync_frame(f) && !f.error) return on_sync(f);
+  if (cfg_.role == LinkRole::firmware && !f.extended && !f.error) {
+    // Default-deny: the sample in the other bus format would reach ControlNode unverified (it accepts both).
+    const bool classic_part = (f.id >= kSensorAttitudeId && f.id <= kSensorPsiVelocityId) || f.id == kSensorAuthId;
+    if (cfg_.can_fd ? classic_part : f.id == kSensorSampleFdId) return reject(Status::bad_format);
+  }
   const int r = f.extended || f.error ? -1 : rx_index(f.id);
   if (r >= 0 && is_report_id(f.id)) return accept_report(f, static_cast<std::size_t>(r), d);
   if (r >= 0 && f.id == kSensorSampleFdId) {
@@ -255,11 +275,14 @@ std::size_t SecureLink::sync_requests(std::uint64_t now_us, CanFrame* out, std::
   for (std::size_t i = 0; i < n_rx_ && n < capacity; ++i) {
     Rx& st = rx_state_[i];
     if (!rx_[i].needs_sync()) continue;
-    if (st.requested && now_us - st.last_request_us < cfg_.sync_retry_us) continue;
-    std::uint64_t nonce = 0;
-    if (nonces_.next(nonce) != Status::ok) break;  // exhausted: a new epoch is due
-    for (std::size_t b = 0; b < 8; ++b) st.nonce[b] = static_cast<std::uint8_t>(nonce >> (56U - 8U * b));
-    st.requested = true;
+    if (st.has_nonce && now_us - st.last_request_us < cfg_.sync_retry_us) continue;  // at most one per period
+    std::uint64_t counter = 0;
+    if (nonces_.next(counter) != Status::ok) break;  // exhausted: a new epoch is due
+    secoc::Mac mac{};
+    if (secoc::authenticator_mac(cmac_, kNonceDataId | rx_ids_[i], nullptr, 0, counter, mac) != Status::ok) break;
+    st.previous = st.nonce;
+    st.has_previous = st.has_nonce;
+    for (std::size_t b = 0; b < 8; ++b) st.nonce[b] = mac[b];
     st.has_nonce = true;
     st.last_request_us = now_us;
     st.have_freshness_part = false;

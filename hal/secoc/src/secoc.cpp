@@ -289,7 +289,14 @@ Status Receiver::accept_sync(const std::uint8_t* msg, std::size_t len, const std
   const Status s = compare_mac(cmac_, kSyncProfile, data_id_ | kSyncDataId, &seg, 1, fv, msg + kMaxFreshnessBytes);
   if (s == Status::bad_mac) return reject(s);
   if (s != Status::ok) return s;
-  // Authentic. Fresh only when it advances; a receiver with no freshness trusts only a challenged sync.
+  // Authentic. A challenged sync that names exactly this receiver's freshness while it asks for a sync says
+  // "you are where I am": nothing advances, the run of rejections (garbage, not the sender) ends.
+  if (window_.synchronised() && fv == window_.last() && challenge_len > 0 && needs_sync()) {
+    consecutive_rejections_ = 0;
+    counters_.syncs = saturating_inc(counters_.syncs);
+    return Status::ok;
+  }
+  // Fresh only when it advances; a receiver with no freshness trusts only a challenged sync.
   if (window_.synchronised() ? fv <= window_.last() : challenge_len == 0) return reject(Status::replayed);
   window_.accept(fv);
   counters_.syncs = saturating_inc(counters_.syncs);

@@ -35,7 +35,11 @@ AuthOptions load_auth(const std::string& key_path, const std::string& epoch_dir,
 
 NodeAuth::NodeAuth(const AuthOptions& a, bool can_fd) {
   if (!a.enabled) return;
-  if (cmac_.set_key(a.key) != svfc::Status::ok || baseline_cmac_.set_key(a.key) != svfc::Status::ok) {
+  // The baseline's frames are only sized and counted, never sent: a key of its own, so no MAC is ever made
+  // under the bus key for a (data ID, freshness) pair the firmware may use.
+  svfc::hal::secoc::Key baseline_key{};
+  for (std::size_t i = 0; i < baseline_key.size(); ++i) baseline_key[i] = static_cast<std::uint8_t>(0xB0 + i);
+  if (cmac_.set_key(a.key) != svfc::Status::ok || baseline_cmac_.set_key(baseline_key) != svfc::Status::ok) {
     throw std::runtime_error("the AES-CMAC engine refused the key");
   }
   link_.emplace(cmac_, can::SecureLinkConfig{can::LinkRole::nodes, can_fd, a.nodes_epoch, 100000});

@@ -25,11 +25,18 @@
 //
 // Freshness synchronisation (29-bit IDs, so they never collide with the protocol's 11-bit ones; ID =
 // kSyncBaseId | kind << 12 | data ID): a receiver without freshness (start-up) or after
-// Receiver::kResyncAfterRejections rejections in a row sends SYNC_REQ (kind 1, 8 bytes: a nonce that never
-// repeats, from its own boot epoch); the owner of that data ID answers with the 16-byte sync message
-// (Sender::sync_message over the nonce) as two classic frames, SYNC_FV (kind 2, the complete freshness)
-// and SYNC_MAC (kind 3, its 64-bit MAC). A request is repeated after sync_retry_us while unanswered. A
-// receiver's freshness only ever moves forward (a sync that does not advance it is `replayed`).
+// Receiver::kResyncAfterRejections rejections in a row sends SYNC_REQ (kind 1, 8 bytes: a nonce), at most
+// once per sync_retry_us; the owner of that data ID answers with the 16-byte sync message as two classic
+// frames, SYNC_FV (kind 2, the complete freshness) and SYNC_MAC (kind 3, a 64-bit MAC over the data ID with
+// secoc's sync bit, the nonce and that freshness). The receiver accepts an answer to its last two nonces
+// only. A receiver's freshness only ever moves forward (a sync that does not advance it is `replayed`).
+//   - The nonce is unpredictable and never repeats: the first 8 bytes of CMAC(K, kNonceDataId | data ID ||
+//     n) for this node's counter n from its boot epoch. With a counter alone an eavesdropper could request
+//     a receiver's future nonce, keep the genuine answer and, after the receiver's next reboot, feed it that
+//     old freshness and then replay the frames recorded after it.
+//   - The answer carries the sender's last used freshness and consumes none: requests are not
+//     authenticated, so if each answer used up a value, forged requests could push the sender beyond its
+//     receiver's window at will (32 requests for a command).
 //
 // Why the commands' window is 32 values (kCommandProfile), not secoc's 255: a forged frame that verifies by
 // chance (2^-24 per attempt) moves its receiver up to `window` values ahead of the genuine sender, whose
@@ -74,6 +81,8 @@ static_assert(kSensorAuthId > kSensorSampleFdId && kSensorAuthId < kFirmwareStat
 
 /// Freshness synchronisation frames (29-bit IDs).
 inline constexpr std::uint32_t kSyncBaseId = 0x18D00000;
+/// The CMAC domain of the sync nonces (a data ID no frame uses: bit 29, beside secoc's sync bit 30).
+inline constexpr std::uint32_t kNonceDataId = 0x2000'0000U;
 enum class SyncKind : std::uint8_t { request = 1, freshness = 2, mac = 3 };
 [[nodiscard]] constexpr std::uint32_t sync_id(SyncKind k, std::uint32_t data_id) noexcept {
   return kSyncBaseId | (static_cast<std::uint32_t>(k) << 12U) | (data_id & kMaxStandardId);
@@ -104,7 +113,7 @@ struct SecureLinkCounters {
   std::uint64_t sync_answers = 0;             ///< Sync messages sent (each two frames).
   std::uint64_t syncs_accepted = 0;           ///< Sync messages that (re)synchronised a receiver.
   std::uint64_t unauthenticated_dropped = 0;  ///< Sample frames replaced before their authenticator came.
-  std::uint64_t outbox_overflows = 0;         ///< Sync answers dropped because the outbox was full.
+  std::uint64_t sync_answers_dropped = 0;     ///< Requests not answered (the outbox full): they are asked again.
   RejectCounts rejects{};                     ///< Rejected frames (bad_mac, replayed, bad_length, ...).
 };
 
@@ -136,10 +145,11 @@ class SecureLink {
   };
   /// Take one frame from the bus. ok with d.n frames to hand to the node (0: held for its authenticator,
   /// or a sync frame handled here: send what take_outbox() then returns). Secured frames come back plain
-  /// (ACT_* 5 bytes with their CRC, the FD sample 20 bytes); frames this node does not verify (its own IDs,
-  /// FC_STATUS, unknown IDs, error frames) pass through unchanged for the node to judge. Rejections (counted,
-  /// nothing changes): bad_format (a secured ID in the wrong format), bad_length, bad_mac, replayed,
-  /// bad_sequence (SENS_AUTH without its three frames). O(1) plus the MACs.
+  /// (ACT_* 5 bytes with their CRC, the FD sample 20 bytes); every frame on an ID this node consumes is
+  /// verified or refused (the firmware refuses the other bus format's sample frames: the classic ones on
+  /// CAN FD, SENS_SAMPLE_FD on classic CAN); the rest (its own IDs, FC_STATUS, unknown IDs, error frames)
+  /// passes through unchanged for the node to judge. Rejections (counted, nothing changes): bad_format,
+  /// bad_length, bad_mac, replayed, bad_sequence (SENS_AUTH without its three frames). O(1) plus the MACs.
   [[nodiscard]] Status accept(const CanFrame& f, Delivery& d) noexcept;
 
   /// SYNC_REQ frames due at `now_us` (receivers without freshness or after repeated rejections, each at most
@@ -162,11 +172,11 @@ class SecureLink {
 
  private:
   struct Rx {
-    bool requested = false;  ///< A SYNC_REQ with `nonce` is outstanding.
     bool has_nonce = false;  ///< `nonce` was sent (an answer to it that comes again is a replay).
+    bool has_previous = false;
     std::uint64_t last_request_us = 0;
-    std::array<std::uint8_t, 8> nonce{};
-    bool have_freshness_part = false;  ///< SYNC_FV received, waiting for SYNC_MAC.
+    std::array<std::uint8_t, 8> nonce{}, previous{};  ///< The last two nonces sent.
+    bool have_freshness_part = false;                 ///< SYNC_FV received, waiting for SYNC_MAC.
     std::array<std::uint8_t, 8> freshness_part{};
   };
   [[nodiscard]] int tx_index(std::uint32_t data_id) const noexcept;
@@ -176,6 +186,7 @@ class SecureLink {
   Status accept_report(const CanFrame& f, std::size_t rx, Delivery& d) noexcept;
   Status accept_authenticator(const CanFrame& f, std::size_t rx, Delivery& d) noexcept;
 
+  secoc::Cmac& cmac_;
   SecureLinkConfig cfg_;
   bool valid_;
   std::array<std::uint32_t, kMaxChannels> tx_ids_{}, rx_ids_{};

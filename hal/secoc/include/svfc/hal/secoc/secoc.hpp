@@ -293,7 +293,9 @@ class Receiver {
   /// request, or none: challenge_len 0). ok (last() = its freshness, synchronised); bad_mac; replayed (its
   /// freshness does not advance, or it carries no challenge while this receiver is not synchronised: an
   /// unchallenged sync can be an old one replayed); bad_length (len != kSyncMessageBytes);
-  /// invalid_argument. The window does not limit a sync. Cost: one MAC.
+  /// invalid_argument. The window does not limit a sync. A challenged sync naming exactly last() while
+  /// needs_sync() is ok without advancing: the sender is where this receiver is, and the rejections that
+  /// made it ask were not the sender's (it clears them). Cost: one MAC.
   [[nodiscard]] Status accept_sync(const std::uint8_t* msg, std::size_t len, const std::uint8_t* challenge,
                                    std::size_t challenge_len) noexcept;
 
