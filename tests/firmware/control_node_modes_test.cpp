@@ -5,6 +5,7 @@
 // reference table. Expected step indices and counts are worked out in the comments from NodeConfig.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
@@ -517,6 +518,66 @@ TEST(ControlNodeFeedback, ATimedOutReportRepeatsTheHeldCommand) {
 }
 
 }  // namespace feedback
+
+TEST(ControlNodeModes, TheRecoveryCommandIsTheFirstCommandOfAFreshNode) {
+  // The reset contract (docs/model.md 5.3, 5.5): recovery restarts the controller, so its first step commands
+  // exactly what a node that never ran commands from the same sample at the same step. With a slew limit of
+  // 2 rad/s (2 mrad per 1 ms period) and a sample 0.1 rad off, that first command is one period's slew from
+  // neutral on at least one actuator: not 0 (the former defect clamped it to a budget of zero periods).
+  core::ControllerConfig cfg{};
+  cfg.limits.slew_rad_s = {2.0, 2.0, 2.0, 2.0, 2.0};
+  cfg.limits.travel_rad = {0.3, 0.3, 0.3, 0.3, 0.3};
+  NodeConfig nc;
+  nc.sensor_timeout_steps = 3;
+  nc.failsafe_steps = 10;
+  Rig ra, rb;
+  ControlNode<double> a(cfg, nc, *ra.fw), b(cfg, nc, *rb.fw);
+  for (std::uint64_t k = 0; k < 5; ++k) (void)step_with_sample(a, ra, k, 0.02);
+  for (std::uint64_t k = 5; k < 30; ++k) (void)a.step(k);  // the samples stop: degraded, then failsafe
+  ASSERT_EQ(a.mode(), Mode::failsafe);
+  (void)ra.drain();
+  const StepOutcome ra_out = step_with_sample(a, ra, 30, 0.1);
+  const StepOutcome rb_out = step_with_sample(b, rb, 30, 0.1);
+  EXPECT_TRUE(rb_out.event) << "a fresh node's first step is an event";
+  ASSERT_EQ(ra_out.mode, Mode::normal);
+  EXPECT_TRUE(ra_out.event);
+  double largest = 0.0;
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(a.last_result().u_rad(i), b.last_result().u_rad(i)) << "actuator " << i;
+    largest = std::max(largest, std::abs(a.last_result().u_rad(i)));
+  }
+  EXPECT_NEAR(largest, 2.0 * 1e-3, 1e-12) << "one period's slew from neutral";
+}
+
+TEST(ControlNodeModes, AnIdealActuatorInAMixedSetOfLagsIsNotPinned) {
+  // docs/model.md 4.6: the slew guard bounds |u_c - u_hat| by slew x lag, which is 0 for a lag of 0; an ideal
+  // fin among lagged ones has no guard, so it moves like the others. (Formerly its bound was 0 and it stayed
+  // at its estimate, 0, for ever.) Fins 1-3 and the cavitator lag 20 ms, fin 4 is ideal; a pitch error of 0.05
+  // rad asks every fin to move, so fin 4's command must leave 0 within a few steps and stay inside travel.
+  core::ControllerConfig cfg{};
+  cfg.allocation = core::AllocationMode::constrained;
+  cfg.limits.travel_rad = {0.349, 0.436, 0.436, 0.436, 0.436};
+  cfg.limits.slew_rad_s = {5.0, 5.0, 5.0, 5.0, 5.0};
+  cfg.limits.lag_s = {0.02, 0.02, 0.02, 0.02, 0.0};
+  cfg.lag_target_s = 0.01;
+  ASSERT_TRUE(cfg.slew_guard);
+  Rig rig;
+  ControlNode<double> node(cfg, NodeConfig{}, *rig.fw);
+  ASSERT_EQ(node.config_status(), Status::ok);
+  double largest_fin4 = 0.0, largest_fin1 = 0.0;
+  for (std::uint64_t k = 0; k < 20; ++k) {
+    rig.send_sample(0.0, 0.05);
+    ASSERT_TRUE(node.poll_bus());
+    node.stamp_sample(k);
+    (void)node.step(k);
+    (void)rig.drain();
+    largest_fin4 = std::max(largest_fin4, std::abs(node.last_result().u_rad(4)));
+    largest_fin1 = std::max(largest_fin1, std::abs(node.last_result().u_rad(1)));
+    ASSERT_LE(std::abs(node.last_result().u_rad(4)), 0.436) << k;
+  }
+  EXPECT_GT(largest_fin1, 1e-3) << "the lagged fins move";
+  EXPECT_GT(largest_fin4, 1e-3) << "and so does the ideal one";
+}
 
 }  // namespace
 }  // namespace svfc::app

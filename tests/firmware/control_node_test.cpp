@@ -3,6 +3,7 @@
 // (keepalive), status frames, sample assembly and rejection of malformed frames.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -408,6 +409,34 @@ TEST(ControlNodeFd, OneFdFrameIsACompleteSampleWithTheClassicFramesValues) {
   EXPECT_EQ(b.counters().samples, 60u);
   fd.send_sample_fd(0.01);
   EXPECT_TRUE(b.poll_bus()) << "the next genuine sample still goes through";
+}
+
+TEST(ControlNode, TheReferenceOriginShiftsTheReferenceTimeByWholeSteps) {
+  // docs/model.md 5.6: step k follows the reference at (k - origin) dt. The paper's reference 0.1 [0, cos t,
+  // sin t] changes by about 1e-4 rad per ms, so a node at steps 500 + n with origin 500 must compute exactly what
+  // a node at steps n with origin 0 computes from the same samples, and a node at steps 500 + n with origin 0
+  // (the reference half a second on) something else.
+  Rig ra, rb, rc;
+  core::ControllerConfig cfg{};
+  ControlNode<double> a(cfg, NodeConfig{}, *ra.fw), b(cfg, NodeConfig{}, *rb.fw), c(cfg, NodeConfig{}, *rc.fw);
+  b.set_reference_origin(500);
+  double max_diff_c = 0.0;
+  for (std::uint64_t n = 0; n < 50; ++n) {
+    const double phi = 0.01 * std::sin(0.1 * static_cast<double>(n));
+    for (Rig* r : {&ra, &rb, &rc}) r->send_sample(phi, 0.05);
+    ASSERT_TRUE(a.poll_bus() && b.poll_bus() && c.poll_bus());
+    a.stamp_sample(n);
+    b.stamp_sample(500 + n);
+    c.stamp_sample(500 + n);
+    (void)a.step(n);
+    (void)b.step(500 + n);
+    (void)c.step(500 + n);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(a.last_result().tau(i), b.last_result().tau(i)) << "step " << n << " axis " << i;
+      max_diff_c = std::max(max_diff_c, std::abs(a.last_result().tau(i) - c.last_result().tau(i)));
+    }
+  }
+  EXPECT_GT(max_diff_c, 1e-3) << "the origin must matter: 0.5 s later the reference is elsewhere";
 }
 
 }  // namespace

@@ -151,6 +151,14 @@ TEST(Cli, CanFdOptionsAreRefusedWhereTheyMeanNothing) {
   EXPECT_FALSE(std::filesystem::exists(dir)) << "refused before any output exists";
 }
 
+TEST(Cli, RtPriorityIsRefusedOutsideRealtime) {
+  // SCHED_FIFO for a lockstep run would only starve the machine: refused, before any output exists.
+  const std::string dir = ::testing::TempDir() + "svsim_cli_rt_refused";
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(run_cli({"svsim", "hil", "--rt-priority", "--duration", "0.01", "--out-dir", dir}), kExitUsage);
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
 TEST(ClosedLoop, CanFdCarriesTheSampleInOneFrameAndChangesNothingElse) {
   // The FD sample has the classic frames' fields and resolution (protocol.hpp): the run must be the classic
   // codec run step for step; only the sensor traffic differs, one frame per sample instead of three.

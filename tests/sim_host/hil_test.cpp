@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <regex>
 #include <sstream>
 #include <vector>
@@ -321,24 +322,56 @@ TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {
 TEST(Hil, RealtimeRunsAndReportsJitter) {
   REQUIRE_VCAN();
   // From the scenario's own initial condition (roll 0.1 rad off the reference) with the flyable profile and
-  // the servo model, attitude-only: the machinery of realtime (wall-clock periods, skipped periods, jitter
-  // statistics, failsafe on late samples), not the vehicle. The full 6-DOF vehicle is open-loop unstable, and
-  // on this emulated, shared CPU whole runs of periods are skipped (measured under load: 1 204 of 1 964
-  // skipped, one failsafe entry, divergence at 1.3 s), so a full-dynamics realtime run here tests the machine.
+  // the servo model, on wall clocks, svfc at SCHED_FIFO and svsim at nice -20 as on a realtime bench (--rt-priority):
+  // the firmware paced by the samples (docs/model.md 5.6), the machinery reported (jitter, watchdog steps),
+  // and the vehicle tracks. The bound: lockstep tracks this case to about 0.0007 deg RMS per axis, realtime
+  // runs in the VM were measured at 0.0005-0.07 deg with a CPU hog beside them (docs/reliability.md 4); a
+  // clock offset of 50 ms between the reference and the samples (the defect before the pacer: 0.6 deg) gives
+  // 0.1 rad x 1 rad/s x 0.05 s / sqrt(2) = 0.2 deg on pitch, and a lost vehicle tens of degrees.
   const std::string d = dir("realtime");
-  ASSERT_EQ(cli({"svsim", "hil", "--timing", "realtime", "--scenario", "pitch-sine", "--profile", "flyable",
-                 "--actuator", "servo", "--dynamics", "attitude-only", "--duration", "2", "--firmware", kFirmware,
-                 "--out-dir", d, "--quiet"}),
-            0);
+  ASSERT_EQ(
+      cli({"svsim",      "hil",   "--timing",   "realtime",      "--scenario", "pitch-sine", "--profile",  "flyable",
+           "--actuator", "servo", "--dynamics", "attitude-only", "--duration", "2",          "--firmware", kFirmware,
+           "--out-dir",  d,       "--quiet",    "--rt-priority"}),
+      0);
   const nlohmann::json s = load(d + "/summary.json");
   EXPECT_GT(s["events"].get<int>(), 5);
   EXPECT_EQ(s["steps"], 2000);
+  constexpr double kBoundRad = 0.2 * std::numbers::pi / 180.0;
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_LT(s["rms_error_after_1s"][i].get<double>(), kBoundRad) << "axis " << i;
   const nlohmann::json& fw = s["can"]["realtime"]["firmware"];
   ASSERT_TRUE(fw.is_object()) << s.dump(2);
   EXPECT_GE(fw["wakeup_lateness_us"]["p99"].get<double>(), fw["wakeup_lateness_us"]["median"].get<double>());
   EXPECT_GE(fw["wakeup_lateness_us"]["max"].get<double>(), fw["wakeup_lateness_us"]["p99"].get<double>());
   EXPECT_TRUE(fw.contains("deadline_misses"));
+  EXPECT_GT(fw["sample_steps"].get<double>(), fw["watchdog_steps"].get<double>()) << "paced by the samples";
+  EXPECT_EQ(fw["steps"].get<double>(), fw["sample_steps"].get<double>() + fw["watchdog_steps"].get<double>());
+  EXPECT_TRUE(s["can"]["realtime"]["simulator_step_compute_us"].contains("median"));
   EXPECT_TRUE(s["observer_rms_error_after_1s"].is_null()) << "z2 is not observable in realtime";
+}
+
+TEST(Hil, TheWallClockLoopsAccountForEveryStep) {
+  REQUIRE_VCAN();
+  // The realtime loops' bookkeeping, which holds however fast the machine is (so this one also runs in the
+  // coverage build, where the tracking of the test above cannot be held): every firmware step is a sample step
+  // or a watchdog step, the periods cover the steps and the skipped ones, a sample step needs a sample, and the
+  // simulator ran every one of its steps.
+  const std::string d = dir("wallclock");
+  ASSERT_EQ(cli({"svsim", "hil", "--timing", "realtime", "--scenario", "pitch-sine", "--dynamics", "attitude-only",
+                 "--duration", "0.3", "--firmware", kFirmware, "--out-dir", d, "--quiet", "--no-candump"}),
+            0);
+  const nlohmann::json s = load(d + "/summary.json");
+  EXPECT_EQ(s["steps"], 300);
+  const nlohmann::json& fw = s["can"]["realtime"]["firmware"];
+  ASSERT_TRUE(fw.is_object()) << s.dump(2);
+  const auto n = [&fw](const char* key) { return fw[key].get<std::uint64_t>(); };
+  EXPECT_EQ(n("steps"), n("sample_steps") + n("watchdog_steps"));
+  EXPECT_EQ(n("periods"), n("steps") + n("periods_skipped"));
+  EXPECT_GT(n("sample_steps"), 0u);
+  EXPECT_LE(n("sample_steps") + n("old_samples"), n("samples")) << "a sample step needs a new sample";
+  EXPECT_LE(n("deadline_misses"), n("steps"));
+  EXPECT_GE(s["can"]["realtime"]["simulator_deadline_misses"].get<long>(), 0);
+  EXPECT_LE(s["can"]["realtime"]["simulator_deadline_misses"].get<long>(), 300);
 }
 
 /// A key file and both epoch files in a fresh folder, as scripts/auth-provision.sh makes them.

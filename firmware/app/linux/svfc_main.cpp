@@ -4,9 +4,10 @@
 // bounded-silence keepalive and a status frame), with the ControlNode's failsafe. Modes:
 //   lockstep  driven by svsim through the side channel of lockstep.hpp (ticks and acknowledgements that
 //             name every frame, so lost and foreign frames never stall the loop);
-//   realtime  absolute deadlines on CLOCK_MONOTONIC with clock_nanosleep. Overrun policy: when a step ends
-//             after the next deadline, the missed periods are skipped (counted, never run in a burst), and
-//             the step index follows the clock, so the reference stays on time.
+//   realtime  paced by the sensor samples, watched by CLOCK_MONOTONIC (app/pacer.hpp): a step runs when a new
+//             complete sample arrives, at the sample's time (its sequence), or on the clock when none has come
+//             half a period after it was due; the mission clock starts at the first sample. Overrun policy: one
+//             step on the newest sample, missed periods skipped (counted, never run in a burst).
 // A dead peer is detected in both modes: lockstep, the side channel ends without an end message or no tick
 // arrives within --peer-timeout; realtime, no complete sensor sample for --peer-timeout (the failsafe has
 // long engaged by then). Exit codes: 0 ok, 2 bad usage or configuration, 4 bus error (missing interface,
@@ -21,9 +22,11 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstddef>
+#include <cstdint>
 #include <cmath>
 #include <csignal>
 #include <cstring>
@@ -36,6 +39,7 @@
 #include "svfc/app/config.hpp"
 #include "svfc/app/control_node.hpp"
 #include "svfc/app/lockstep.hpp"
+#include "svfc/app/pacer.hpp"
 #include "svfc/hal/can/secured.hpp"
 #include "svfc/hal/secoc/cmac.hpp"
 #include "svfc/hal/secoc/key_file.hpp"
@@ -228,61 +232,84 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
   }
 }
 
+/// The calling thread's scheduling policy and priority, for the realtime report (was the bench realtime?).
+nlohmann::json scheduler_json() {
+  const int policy = sched_getscheduler(0);
+  sched_param sp{};
+  (void)sched_getparam(0, &sp);
+  const char* name = policy == SCHED_FIFO ? "fifo" : policy == SCHED_RR ? "rr" : "other";
+  return {{"policy", name}, {"priority", sp.sched_priority}};
+}
+
 template <typename T>
 int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bus, const Options& o, double dt_s) {
-  const auto period = static_cast<std::int64_t>(std::llround(dt_s * 1e9));
+  // Paced by the sensor, watched by the clock: the rules are SamplePacer's (pacer.hpp). The reference follows the
+  // samples' own time (the mission clock starts with the first complete sample).
+  const auto period = static_cast<std::uint64_t>(std::llround(dt_s * 1e9));
   svfc::LogHistogram<> lateness_ns, compute_ns;
-  std::uint64_t misses = 0, skipped = 0, k = 0, steps = 0;
-  timespec start{};
-  clock_gettime(CLOCK_MONOTONIC, &start);
-  const std::uint64_t t0 =
-      static_cast<std::uint64_t>(start.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(start.tv_nsec);
-  std::uint64_t last_sample_ns = t0;
+  std::uint64_t misses = 0, steps = 0;
+  const std::uint64_t t_start = now_ns();
+  svfc::app::SamplePacer pacer(period, t_start);
+  std::uint64_t last_sample_ns = t_start;
   int rc = kExitOk;
   while (!g_stop && (o.max_steps <= 0 || static_cast<long>(steps) < o.max_steps)) {
-    const std::uint64_t deadline = t0 + (k + 1) * static_cast<std::uint64_t>(period);
-    timespec next{static_cast<time_t>(deadline / 1000000000ULL), static_cast<long>(deadline % 1000000000ULL)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR && !g_stop) {
+    const std::uint64_t watchdog = pacer.watchdog_ns();
+    bool sample = false;
+    while (!g_stop) {
+      (void)bus.service();  // authentication: sync requests while a receiver has no freshness
+      if (node.poll_bus()) {
+        sample = true;
+        break;
+      }
+      const std::uint64_t t = now_ns();
+      if (t >= watchdog) break;
+      (void)bus.wait_readable(
+          static_cast<std::uint32_t>(std::min<std::uint64_t>((watchdog - t) / 1000U + 1U, 100000U)));
     }
+    if (g_stop) break;
     const std::uint64_t woke = now_ns();
-    lateness_ns.add(woke > deadline ? woke - deadline : 0);
-    (void)bus.service();  // authentication: sync requests while a receiver has no freshness
-    if (node.poll_bus()) {
-      node.stamp_sample(k);
+    const std::uint64_t due_ns = watchdog - period / 2;  // when this step was due
+    svfc::app::SamplePacer::Decision d;
+    if (sample) {
       last_sample_ns = woke;
+      d = pacer.on_sample(static_cast<std::uint8_t>(node.last_sample_seq()), woke);
+      if (d.run) {
+        node.stamp_sample(d.k);
+        node.set_reference_origin(d.origin);  // this step controls the sample's own time
+      }
+    } else {
+      d = pacer.on_watchdog(woke);
     }
-    // Frames must leave before the end of this period; a command that cannot is dropped, never sent late.
-    const std::uint64_t tx_deadline_us = (deadline + static_cast<std::uint64_t>(period)) / 1000U;
-    (void)node.step(k, tx_deadline_us);
-    ++steps;
-    const std::uint64_t done = now_ns();
-    compute_ns.add(done - woke);
+    if (d.run) {
+      lateness_ns.add(woke > (sample ? due_ns : watchdog) ? woke - (sample ? due_ns : watchdog) : 0);
+      // Frames must leave before the end of this step's period; a command that cannot is dropped, never late.
+      const std::uint64_t period_end = std::max(due_ns + period, woke + period / 2);
+      (void)node.step(d.k, period_end / 1000U);
+      ++steps;
+      const std::uint64_t done = now_ns();
+      compute_ns.add(done - woke);
+      if (done > period_end) ++misses;
+    }
     if (woke - last_sample_ns > static_cast<std::uint64_t>(o.peer_timeout_s * 1e9)) {
-      std::cerr << "svfc: no complete sensor sample for " << o.peer_timeout_s << " s at step " << k
+      std::cerr << "svfc: no complete sensor sample for " << o.peer_timeout_s << " s at step " << d.k
                 << ": the sensor node (simulator) is dead; the node is in " << svfc::app::to_string(node.mode())
                 << " mode\n";
       rc = kExitDeadPeer;
       break;
     }
-    // Overrun policy: skip the periods whose deadline has already passed (never burst to catch up).
-    std::uint64_t next_k = k + 1;
-    const std::uint64_t next_deadline = t0 + (next_k + 1) * static_cast<std::uint64_t>(period);
-    if (done > next_deadline) {
-      ++misses;
-      const std::uint64_t behind = (done - next_deadline) / static_cast<std::uint64_t>(period) + 1;
-      skipped += behind;
-      next_k += behind;
-    }
-    k = next_k;
   }
+  const svfc::app::SamplePacer::Counters& pc = pacer.counters();
   const svfc::app::NodeCounters& c = node.counters();
   const auto us = [](std::uint64_t ns) { return static_cast<double>(ns) * 1e-3; };
   nlohmann::json js = {
       {"steps", steps},
-      {"periods", k},
+      {"periods", pacer.periods()},
+      {"sample_steps", pc.sample_steps},
+      {"watchdog_steps", pc.watchdog_steps},
+      {"old_samples", pc.old_samples},
       {"deadline_misses", misses},
-      {"periods_skipped", skipped},
-      {"overrun_policy", "skip missed periods, never burst"},
+      {"periods_skipped", pc.periods_skipped},
+      {"overrun_policy", "one step per new sample (the newest) or watchdog expiry; skip missed periods, never burst"},
       {"wakeup_lateness_us",
        {{"median", us(lateness_ns.quantile(0.5))},
         {"p99", us(lateness_ns.quantile(0.99))},
@@ -297,6 +324,7 @@ int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
       {"failsafe_entries", c.failsafe_entries},
       {"rx_rejected", rejected_total(c, bus)},
       {"tx_deadline_missed", bus.counters().tx_deadline_missed},
+      {"scheduler", scheduler_json()},
   };
   if (const svfc::hal::can::SecureLink* l = bus.link(); l != nullptr) {
     js["authentication"] = {{"verified", l->counters().verified_frames},

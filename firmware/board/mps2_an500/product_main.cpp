@@ -1,13 +1,20 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The product image: the control node (core + CAN protocol) on a 1 kHz SysTick, over the board's CAN
-// driver (board_can.hpp). This is the flash/RAM budget image; it runs until reset.
+// The product image: the control node (core + CAN protocol) over the board's CAN driver (board_can.hpp),
+// paced by the sensor samples and watched by a 10 kHz SysTick (SamplePacer, docs/model.md 5.6: the same rules
+// as svfc --mode realtime). The loop sleeps until an interrupt (the tick, or the CAN controller's receive
+// interrupt of a port's driver), drains the bus, and runs a step when a new sample is complete or the watchdog
+// has expired. This is the flash/RAM budget image; it runs until reset.
 #include <cstdint>
 
 #include "board_can.hpp"
 #include "svfc/app/control_node.hpp"
+#include "svfc/app/pacer.hpp"
 
 namespace {
 constexpr std::uint32_t kCoreClockHz = 25'000'000U;  // MPS2 AN500
+constexpr std::uint32_t kTickHz = 10'000U;           // the pacer's clock: 100 us resolution
+constexpr std::uint64_t kTickNs = 1'000'000'000ULL / kTickHz;
+constexpr std::uint64_t kPeriodNs = 1'000'000ULL;  // the control period of ControllerConfig{} (1 ms)
 constexpr std::uintptr_t kSysTickCtrl = 0xE000E010U, kSysTickLoad = 0xE000E014U, kSysTickVal = 0xE000E018U;
 volatile std::uint32_t g_ticks = 0;
 
@@ -18,16 +25,28 @@ extern "C" void SysTick_Handler() { g_ticks = g_ticks + 1; }
 
 extern "C" int svfc_image_main() {
   static svfc::app::ControlNode<float> node(svfc::core::ControllerConfig{}, svfc::app::NodeConfig{}, g_bus);
-  *reinterpret_cast<volatile std::uint32_t*>(kSysTickLoad) = kCoreClockHz / 1000U - 1U;
+  static svfc::app::SamplePacer pacer(kPeriodNs, 0);
+  *reinterpret_cast<volatile std::uint32_t*>(kSysTickLoad) = kCoreClockHz / kTickHz - 1U;
   *reinterpret_cast<volatile std::uint32_t*>(kSysTickVal) = 0;
   *reinterpret_cast<volatile std::uint32_t*>(kSysTickCtrl) = 0x7;  // core clock, interrupt, enable
-  std::uint64_t k = 0;
+  std::uint64_t ticks = 0;  // g_ticks extended to 64 bits (it wraps after 119 hours at 10 kHz)
   std::uint32_t seen = 0;
   for (;;) {
-    while (g_ticks == seen) asm volatile("wfi");
-    seen = g_ticks;
-    if (node.poll_bus()) node.stamp_sample(k);
-    (void)node.step(k);
-    ++k;
+    asm volatile("wfi");
+    const std::uint32_t now_ticks = g_ticks;
+    ticks += now_ticks - seen;
+    seen = now_ticks;
+    const std::uint64_t now_ns = ticks * kTickNs;
+    if (node.poll_bus()) {
+      const svfc::app::SamplePacer::Decision d =
+          pacer.on_sample(static_cast<std::uint8_t>(node.last_sample_seq()), now_ns);
+      if (d.run) {
+        node.stamp_sample(d.k);
+        node.set_reference_origin(d.origin);
+        (void)node.step(d.k);
+      }
+    } else if (now_ns >= pacer.watchdog_ns()) {
+      (void)node.step(pacer.on_watchdog(now_ns).k);
+    }
   }
 }

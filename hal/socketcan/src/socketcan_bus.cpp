@@ -11,6 +11,7 @@
 #include <sys/time.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -97,7 +98,23 @@ std::uint64_t SocketCanBus::now_us() const noexcept {
   return static_cast<std::uint64_t>(ts.tv_sec) * 1000000U + static_cast<std::uint64_t>(ts.tv_nsec) / 1000U;
 }
 
-Status SocketCanBus::send(const CanFrame& f, std::uint64_t tx_deadline_us) noexcept {
+namespace {
+/// The kernel's layout of `f` in `raw` (a canfd_frame is large enough for both); returns the bytes to write.
+std::size_t to_raw(const CanFrame& f, canfd_frame& raw) noexcept {
+  raw = canfd_frame{};
+  raw.can_id = raw_id(f);
+  raw.len = f.len;
+  if (f.fd) {
+    raw.flags = static_cast<std::uint8_t>((f.brs ? CANFD_BRS : 0) | (f.esi ? CANFD_ESI : 0));
+    std::memcpy(raw.data, f.data.data(), f.len);
+    return CANFD_MTU;
+  }
+  if (!f.rtr) std::memcpy(raw.data, f.data.data(), f.len);  // can_frame's can_dlc is canfd_frame's len
+  return CAN_MTU;
+}
+}  // namespace
+
+Status SocketCanBus::check_send(const CanFrame& f, std::uint64_t tx_deadline_us) noexcept {
   if (fd_ < 0) return Status::interface_down;
   if (!is_well_formed(f)) return Status::invalid_argument;
   if (f.fd && !fd_frames_) return Status::not_supported;
@@ -105,24 +122,61 @@ Status SocketCanBus::send(const CanFrame& f, std::uint64_t tx_deadline_us) noexc
     ++counters_.tx_deadline_missed;
     return Status::tx_deadline_missed;
   }
-  ssize_t n = 0;
-  std::size_t want = 0;
-  if (f.fd) {
-    canfd_frame raw{};
-    raw.can_id = raw_id(f);
-    raw.len = f.len;
-    raw.flags = static_cast<std::uint8_t>((f.brs ? CANFD_BRS : 0) | (f.esi ? CANFD_ESI : 0));
-    std::memcpy(raw.data, f.data.data(), f.len);
-    want = sizeof raw;
-    n = ::write(fd_, &raw, sizeof raw);
-  } else {
-    can_frame raw{};
-    raw.can_id = raw_id(f);
-    raw.can_dlc = f.len;
-    if (!f.rtr) std::memcpy(raw.data, f.data.data(), f.len);
-    want = sizeof raw;
-    n = ::write(fd_, &raw, sizeof raw);
+  return Status::ok;
+}
+
+std::size_t SocketCanBus::send_batch(const CanFrame* frames, std::size_t n, Status* status,
+                                     std::uint64_t tx_deadline_us) noexcept {
+  // Frames refused before the kernel get their status at once; the others go in one sendmmsg(2), in order.
+  std::array<canfd_frame, kMaxBatch> raw{};
+  std::array<iovec, kMaxBatch> iov{};
+  std::array<mmsghdr, kMaxBatch> msg{};
+  std::array<std::size_t, kMaxBatch> index{};
+  std::size_t m = 0, sent = 0;
+  n = n > kMaxBatch ? kMaxBatch : n;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Status s = check_send(frames[i], tx_deadline_us);
+    if (status != nullptr) status[i] = s;
+    if (s != Status::ok) continue;
+    iov[m].iov_base = &raw[m];
+    iov[m].iov_len = to_raw(frames[i], raw[m]);
+    msg[m].msg_hdr.msg_iov = &iov[m];
+    msg[m].msg_hdr.msg_iovlen = 1;
+    index[m] = i;
+    ++m;
   }
+  std::size_t done = 0;
+  while (done < m) {
+    const int r = ::sendmmsg(fd_, &msg[done], static_cast<unsigned>(m - done), 0);
+    if (r <= 0) {
+      // The first frame not taken failed; the rest of the batch is not tried (the queue is full or the
+      // interface went away: the same answer as send() would give each of them).
+      const int e = r < 0 ? errno : EIO;
+      const Status s = (e == EAGAIN || e == ENOBUFS) ? Status::tx_queue_full : from_errno(e);
+      for (std::size_t j = done; j < m; ++j) {
+        if (status != nullptr) status[index[j]] = s;
+        if (s == Status::tx_queue_full) ++counters_.tx_dropped;
+      }
+      break;
+    }
+    for (int j = 0; j < r; ++j) {
+      if (msg[done + static_cast<std::size_t>(j)].msg_len != iov[done + static_cast<std::size_t>(j)].iov_len) {
+        if (status != nullptr) status[index[done + static_cast<std::size_t>(j)]] = Status::io_error;
+        continue;
+      }
+      ++counters_.tx_frames;
+      ++sent;
+    }
+    done += static_cast<std::size_t>(r);
+  }
+  return sent;
+}
+
+Status SocketCanBus::send(const CanFrame& f, std::uint64_t tx_deadline_us) noexcept {
+  if (const Status s = check_send(f, tx_deadline_us); s != Status::ok) return s;
+  canfd_frame raw{};
+  const std::size_t want = to_raw(f, raw);
+  const ssize_t n = ::write(fd_, &raw, want);
   if (n == static_cast<ssize_t>(want)) {
     ++counters_.tx_frames;
     return Status::ok;

@@ -244,6 +244,9 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
                  "silence, death, link (README)");
   app.add_option("--fault-seed", h.opt.fault_seed, "Seed of the fault injector")->capture_default_str();
   app.add_flag("--no-candump", h.no_candump, "Do not write DIR/candump.log");
+  app.add_flag("--rt-priority", h.opt.rt_priority,
+               "Realtime: svfc at SCHED_FIFO 50, svsim at nice -20 (below svfc, outside the RT budget), mlockall, when "
+               "permitted");
   app.add_option("--peer-timeout", h.opt.peer_timeout_s, "Seconds before a silent peer is declared dead (exit 5)")
       ->check(number_in(kPositive))
       ->capture_default_str();
@@ -274,8 +277,12 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   h.opt.actuator_nodes.timeout_s = h.actuator_timeout_ms * 1e-3;
   for (const std::string& f : h.faults) h.opt.faults.push_back(parse_fault(f));
   if (!rc.auth_key.empty()) h.opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, false);
+  if (h.opt.rt_priority && h.opt.timing != Timing::realtime)
+    throw ConfigError("--rt-priority: only with --timing realtime");
   std::filesystem::create_directories(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
+  // Before the trace writer's thread starts, so that it runs at the same priority.
+  if (h.opt.rt_priority) (void)enter_realtime_priority();
   const std::string trace_path = rc.out_dir + "/trace.csv";
   std::ofstream trace(trace_path);
   if (!trace) throw std::runtime_error("cannot write " + trace_path);

@@ -2,6 +2,8 @@
 #include "svsim/runners/hil.hpp"
 
 #include <poll.h>
+#include <sys/resource.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +13,7 @@
 #include <cstring>
 #include <deque>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <memory>
 #include <sstream>
@@ -183,6 +186,7 @@ class HilSession {
                                   "--grace",
                                   number_text(opt_.grace_s)};
     if (opt_.timing == Timing::realtime) args.insert(args.end(), {"--report", report_path_});
+    if (opt_.timing == Timing::realtime && opt_.rt_priority) args.emplace_back("--rt-priority");
     if (opt_.can_fd) args.emplace_back("--can-fd");
     if (opt_.auth.enabled) {
       args.insert(args.end(), {"--auth-key", opt_.auth.key_path, "--auth-epoch", opt_.auth.firmware_epoch_path});
@@ -246,8 +250,16 @@ class HilSession {
       }
     }
     faults_.release(0, k, out_);
-    for (const CanFrame& f : out_) {
-      if (bus_.send(f) != svfc::Status::ok) {
+    // One sendmmsg per batch: a receiver waiting on the bus (svfc in realtime) wakes once per sample, not once
+    // per frame.
+    out_status_.resize(out_.size());
+    for (std::size_t i = 0; i < out_.size(); i += svfc::hal::SocketCanBus::kMaxBatch) {
+      const std::size_t n = std::min(svfc::hal::SocketCanBus::kMaxBatch, out_.size() - i);
+      (void)bus_.send_batch(&out_[i], n, &out_status_[i]);
+    }
+    for (std::size_t i = 0; i < out_.size(); ++i) {
+      const CanFrame& f = out_[i];
+      if (out_status_[i] != svfc::Status::ok) {
         ++acc_.sensor_tx_failures;
         continue;
       }
@@ -517,12 +529,19 @@ class HilSession {
                           opt_.ifname);
     }
     last_status_ns_ = mono_ns();
+    // Each period: the commands that arrived since the last sample (the firmware answers a sample at once,
+    // svfc_main.cpp) drive the plant over the period that sample opened, then the next sample goes out. A
+    // firmware that answers within the period is therefore seen as in lockstep, one that is late one period
+    // later; the sample is taken at the period's start, as a sensor samples on its own clock.
     const double dt = loop_.dt();
     const auto period = std::chrono::nanoseconds(static_cast<long>(std::llround(dt * 1e9)));
     auto next = std::chrono::steady_clock::now();
+    if (auth_.on()) send_sync(0.0);
+    emit(0, 0.0);
     for (long k = 0; k < loop_.steps(); ++k) {
       next += period;
       std::this_thread::sleep_until(next);
+      const std::uint64_t woke_ns = mono_ns();
       const double t = static_cast<double>(k) * dt;
       bool event = false;
       saw_command_ = false;
@@ -536,9 +555,13 @@ class HilSession {
         throw DeadPeerError("no firmware status frame for " + number_text(opt_.peer_timeout_s) + " s at step " +
                             std::to_string(k));
       }
-      if (auth_.on()) send_sync(t);
-      emit(k, t);
       finish_step(k, t, nullptr, event);
+      if (k + 1 < loop_.steps()) {
+        const double t_next = static_cast<double>(k + 1) * dt;
+        if (auth_.on()) send_sync(t_next);
+        emit(k + 1, t_next);
+      }
+      sim_compute_ns_.add(mono_ns() - woke_ns);
       if (std::chrono::steady_clock::now() > next + period) ++acc_.simulator_deadline_misses;
     }
     (void)fw.finish();
@@ -620,7 +643,13 @@ class HilSession {
                                             {"samples", latency_ns_.count()}};
     if (opt_.timing == Timing::lockstep) can["lockstep_steps_per_s"] = steps_per_s;
     else
-      can["realtime"] = {{"simulator_deadline_misses", acc_.simulator_deadline_misses}, {"firmware", realtime_report_}};
+      can["realtime"] = {{"simulator_deadline_misses", acc_.simulator_deadline_misses},
+                         {"simulator_step_compute_us",
+                          {{"median", 1e-3 * static_cast<double>(sim_compute_ns_.quantile(0.5))},
+                           {"p99", 1e-3 * static_cast<double>(sim_compute_ns_.quantile(0.99))},
+                           {"max", 1e-3 * static_cast<double>(sim_compute_ns_.max())}}},
+                         {"simulator_nice", ::getpriority(PRIO_PROCESS, 0)},
+                         {"firmware", realtime_report_}};
     s.extra["can"] = can;
 
     std::ostringstream tx;
@@ -672,16 +701,34 @@ class HilSession {
 
   svfc::app::LockstepTick tick_{};
   std::vector<CanFrame> out_, foreign_out_, delivered_, pending_rx_;
+  std::vector<svfc::Status> out_status_;
   Expected foreign_, late_;
   CanFrame last_act_{}, last_sensor_{};
   std::uint8_t base_ctr_[5] = {};
   Accounting acc_{};
   svfc::LogHistogram<> latency_ns_;
+  svfc::LogHistogram<> sim_compute_ns_;  ///< Realtime: the simulator's work per period (wake-up to next sample out).
   std::uint64_t sensor_sent_ns_ = 0, last_status_ns_ = 0;
   bool saw_command_ = false;
 };
 
 }  // namespace
+
+bool enter_realtime_priority() {
+  // Nice -20 rather than SCHED_FIFO: the simulator needs most of a CPU, and an RT task that falls behind and
+  // catches up without sleeping uses up the kernel's RT budget (sched_rt_runtime_us, 95 %), after which every
+  // RT task on the CPU, svfc included, is stopped for the rest of the second (measured in the VM: 50 ms
+  // stalls, then a lost vehicle). At nice -20 the plant outweighs a nice-0 hog about 87:1, and svfc (FIFO)
+  // still preempts it the moment a sample arrives.
+  errno = 0;
+  if (::setpriority(PRIO_PROCESS, 0, -20) != 0) {
+    std::cerr << "svsim: nice -20 not permitted (" << std::strerror(errno) << "); running at normal priority\n";
+    return false;
+  }
+  if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    std::cerr << "svsim: mlockall failed: " << std::strerror(errno) << '\n';
+  return true;
+}
 
 RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& opt, const StepSink& sink) {
   HilSession session(cfg, sc, opt, sink);

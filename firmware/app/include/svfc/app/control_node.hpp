@@ -209,7 +209,8 @@ template <typename T> class ControlNode {
         counters_.feedback_used += static_cast<std::uint64_t>(std::popcount(fb_fresh_));
       }
       fb_fresh_ = 0;
-      const core::StepResult<T>& r = controller_.step(sample_, reference_.at(static_cast<double>(k) * dt_s_));
+      const double t_ref_s = static_cast<double>(k >= origin_step_ ? k - origin_step_ : 0U) * dt_s_;
+      const core::StepResult<T>& r = controller_.step(sample_, reference_.at(t_ref_s));
       sample_.deflection_valid = 0;
       out.status = r.status;
       good = r.status == Status::ok;
@@ -258,6 +259,11 @@ template <typename T> class ControlNode {
 
   /// Mark the sample received now as belonging to step k (the caller's clock).
   void stamp_sample(std::uint64_t k) noexcept { sample_step_ = k; }
+
+  /// The step whose reference time is 0: step k follows the reference at (k - origin) dt. Default 0 (lockstep:
+  /// svsim's step 0); the realtime loop sets it to the step of the first complete sample, so the mission clock
+  /// starts when the sensors do (docs/model.md 5.6). Steps before the origin are evaluated at t = 0. O(1).
+  void set_reference_origin(std::uint64_t k) noexcept { origin_step_ = k; }
 
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
   /// Rejections counted below the node (the authentication layer, hal/can/secured.hpp) that FC_STATUS's
@@ -458,6 +464,7 @@ template <typename T> class ControlNode {
   std::uint16_t sample_seq_ = 0;
   bool have_sample_ = false;
   std::uint64_t sample_step_ = 0;
+  std::uint64_t origin_step_ = 0;  ///< set_reference_origin().
 
   hal::can::SequenceCheck fb_seq_[hal::can::kActuatorCount]{};
   std::array<double, hal::can::kActuatorCount> fb_rad_{};  ///< Each actuator's last reported deflection.

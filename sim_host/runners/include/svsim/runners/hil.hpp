@@ -41,7 +41,16 @@ struct HilOptions {
   double grace_s = 1.0;                    ///< Lockstep: how long a named frame may take to arrive.
   /// Authenticated frames: the simulator's nodes secure and verify; svfc gets --auth-key and its epoch file.
   AuthOptions auth{};
+  /// Realtime: svfc runs with --rt-priority (SCHED_FIFO 50, mlockall); the caller puts svsim itself at nice -20
+  /// with enter_realtime_priority() before it starts any thread (the trace writer's).
+  bool rt_priority = false;
 };
+
+/// Nice -20 and mlockall for the calling thread and every thread it starts afterwards: the simulator's share of
+/// the CPU beside other load, below svfc's SCHED_FIFO and outside the kernel's RT budget (hil.cpp says why).
+/// When the system does not permit it, a warning on stderr and the run continues at normal priority; returns
+/// whether it took effect.
+bool enter_realtime_priority();
 
 /// The firmware process died or stopped answering (svsim exit code 5).
 class DeadPeerError : public std::runtime_error {
