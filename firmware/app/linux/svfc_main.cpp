@@ -307,6 +307,7 @@ int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
       {"sample_steps", pc.sample_steps},
       {"watchdog_steps", pc.watchdog_steps},
       {"old_samples", pc.old_samples},
+      {"sequence_restarts", pc.sequence_restarts},
       {"deadline_misses", misses},
       {"periods_skipped", pc.periods_skipped},
       {"overrun_policy", "one step per new sample (the newest) or watchdog expiry; skip missed periods, never burst"},

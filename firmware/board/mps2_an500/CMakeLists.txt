@@ -29,6 +29,10 @@ endfunction()
 
 svfc_m7_image(svfc_m7_product product.ld product_main.cpp)
 target_link_libraries(svfc_m7_product PRIVATE svfc::can_protocol)
+# The same product with authenticated frames: the node over a SecuredBus (portable AES-128-CMAC).
+svfc_m7_image(svfc_m7_product_secured product.ld product_main.cpp)
+target_link_libraries(svfc_m7_product_secured PRIVATE svfc::can_protocol svfc::can_secured svfc::secoc)
+target_compile_definitions(svfc_m7_product_secured PRIVATE SVFC_PRODUCT_SECURED=1)
 svfc_m7_image(svfc_m7_selftest selftest.ld selftest_main.cpp)
 # The step workload (controller alone, whole passes of the recorded closed loop: 1 and 2 passes of 2000).
 svfc_m7_image(svfc_m7_steps_2000 selftest.ld step_count_main.cpp)
@@ -92,6 +96,9 @@ set_tests_properties(m7_closed_loop_instructions_per_step PROPERTIES LABELS "uni
 add_test(NAME m7_sizes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_sizes.sh ${CMAKE_SIZE}
          $<TARGET_FILE:svfc_m7_product> 65536 16384)
 set_tests_properties(m7_sizes PROPERTIES LABELS "unit;m7")
+add_test(NAME m7_sizes_secured COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_sizes.sh ${CMAKE_SIZE}
+         $<TARGET_FILE:svfc_m7_product_secured> 65536 16384)
+set_tests_properties(m7_sizes_secured PROPERTIES LABELS "unit;m7")
 
 # Guest instructions per authenticated frame (sender protect() + receiver verify()); the counting script's
 # "control step" is one frame here.

@@ -3,12 +3,18 @@
 // paced by the sensor samples and watched by a 10 kHz SysTick (SamplePacer, docs/model.md 5.6: the same rules
 // as svfc --mode realtime). The loop sleeps until an interrupt (the tick, or the CAN controller's receive
 // interrupt of a port's driver), drains the bus, and runs a step when a new sample is complete or the watchdog
-// has expired. This is the flash/RAM budget image; it runs until reset.
+// has expired. This is the flash/RAM budget image; it runs until reset. Built with SVFC_PRODUCT_SECURED
+// (svfc_m7_product_secured), the node speaks through a SecuredBus (authenticated frames, docs/model.md 5.4)
+// with the portable AES-128-CMAC and the key and boot epoch of board_keys.hpp; the same budget holds.
 #include <cstdint>
 
 #include "board_can.hpp"
 #include "svfc/app/control_node.hpp"
 #include "svfc/app/pacer.hpp"
+#if defined(SVFC_PRODUCT_SECURED)
+#include "board_keys.hpp"
+#include "svfc/hal/can/secured.hpp"
+#endif
 
 namespace {
 constexpr std::uint32_t kCoreClockHz = 25'000'000U;  // MPS2 AN500
@@ -24,7 +30,17 @@ svfc::board::BoardCanBus g_bus;
 extern "C" void SysTick_Handler() { g_ticks = g_ticks + 1; }
 
 extern "C" int svfc_image_main() {
+#if defined(SVFC_PRODUCT_SECURED)
+  static svfc::hal::secoc::PortableCmac cmac;
+  if (cmac.set_key(svfc::board::bus_key()) != svfc::Status::ok) return 1;
+  static svfc::hal::can::SecureLink link(cmac, svfc::hal::can::SecureLinkConfig{svfc::hal::can::LinkRole::firmware,
+                                                                                false, svfc::board::next_boot_epoch()});
+  static svfc::hal::can::SecuredBus bus(g_bus, &link);
+  static svfc::app::ControlNode<float> node(svfc::core::ControllerConfig{}, svfc::app::NodeConfig{}, bus);
+  node.set_extra_rejects(&link.counters().rejects);
+#else
   static svfc::app::ControlNode<float> node(svfc::core::ControllerConfig{}, svfc::app::NodeConfig{}, g_bus);
+#endif
   static svfc::app::SamplePacer pacer(kPeriodNs, 0);
   *reinterpret_cast<volatile std::uint32_t*>(kSysTickLoad) = kCoreClockHz / kTickHz - 1U;
   *reinterpret_cast<volatile std::uint32_t*>(kSysTickVal) = 0;
@@ -37,6 +53,9 @@ extern "C" int svfc_image_main() {
     ticks += now_ticks - seen;
     seen = now_ticks;
     const std::uint64_t now_ns = ticks * kTickNs;
+#if defined(SVFC_PRODUCT_SECURED)
+    (void)bus.service();  // sync requests while a receiver has no freshness
+#endif
     if (node.poll_bus()) {
       const svfc::app::SamplePacer::Decision d =
           pacer.on_sample(static_cast<std::uint8_t>(node.last_sample_seq()), now_ns);

@@ -14,11 +14,14 @@
 //     at least one more than the last step's. Indices never run are skipped periods (never a burst: a loop
 //     that wakes late runs one step). Staleness, keepalive, status and failsafe count in these indices.
 //   - The reference follows the sensor: a sample step controls the sample's own time, n P after the first
-//     sample, n unwrapped from the 8-bit SampleSeq (the signed difference to the last sample's; after a silence
-//     of 128 periods or more, the value congruent mod 256 nearest to what the clock says). The caller sets the
-//     node's reference origin to k - n (ControlNode::set_reference_origin), so a watchdog step that follows
-//     runs the reference on from the held sample's time. A sample whose sequence is not newer than the last
-//     one's (a repeat, or reordered by the bus) runs no step.
+//     sample, n unwrapped from the 8-bit SampleSeq: the signed difference to the last sample's; after a silence
+//     of kResyncPeriods or more, the largest count congruent mod 256 that the clock allows (its periods plus
+//     two), or, when even the difference exceeds that and the next sample continues the new sequence (+1), the
+//     clock's count (the sequence restarted: a sensor reboot; one such frame alone is a stale repeat). The
+//     caller sets the node's reference origin to k - n (ControlNode::set_reference_origin), so a watchdog step
+//     that follows runs the reference on from the held sample's time. Within kResyncPeriods of the last
+//     sample, a sample whose sequence is not newer than the last one's (a repeat, or reordered by the bus) runs
+//     no step; a restarted sensor is therefore taken up again kResyncPeriods after its last accepted sample.
 // No heap, no exceptions, O(1) per call. The caller owns the clock (ns, monotonic) and the bus.
 #pragma once
 
@@ -30,6 +33,8 @@ namespace svfc::app {
 
 class SamplePacer {
  public:
+  /// A sample that comes this many periods or more after the last accepted one is counted by the clock.
+  static constexpr std::uint64_t kResyncPeriods = 4;
   /// What to do now: run step `k` (run) following the reference from step `origin` on (origin = k - n for the
   /// n-th sample after the first; on a watchdog step the origin stays).
   struct Decision {
@@ -40,7 +45,7 @@ class SamplePacer {
     std::uint64_t origin = 0;
   };
   struct Counters {
-    std::uint64_t sample_steps = 0, watchdog_steps = 0, old_samples = 0, periods_skipped = 0;
+    std::uint64_t sample_steps = 0, watchdog_steps = 0, old_samples = 0, periods_skipped = 0, sequence_restarts = 0;
   };
 
   /// period_ns > 0; start_ns: the clock at start-up (step indices count whole periods from it).
@@ -64,23 +69,40 @@ class SamplePacer {
     } else {
       const std::uint64_t gap = now_ns > last_sample_ns_ ? now_ns - last_sample_ns_ : 0;
       const auto delta = static_cast<std::int8_t>(static_cast<std::uint8_t>(seq - seq_));
-      if (gap < 128 * period_) {
+      if (gap < kResyncPeriods * period_) {
         if (delta <= 0) {  // a repeat or an older sample: nothing new to control
           ++counters_.old_samples;
           return d;
         }
         n_ += static_cast<std::uint64_t>(delta);
       } else {
-        // A long silence: the clock says how many samples the sensor has taken since the last one; take the
-        // count congruent to the sequence's difference nearest to it (at least one).
+        // A silence: the clock bounds how many samples the sensor can have taken since the last one (two periods
+        // of jitter allowed); take the largest count congruent to the sequence's difference within that bound
+        // (fewer: samples lost, or a sensor slower than the clock). When even the difference itself is beyond
+        // it, the sequence has restarted (the sensor rebooted): the clock's count is taken.
         const double elapsed = static_cast<double>(gap) / static_cast<double>(period_);
-        const auto diff = static_cast<double>(static_cast<std::uint8_t>(seq - seq_));
-        double m = diff + 256.0 * std::max(0.0, std::round((elapsed - diff) / 256.0));
-        if (m < 1.0) m = 256.0;  // the same sequence after a silence: a whole turn of it
-        n_ += static_cast<std::uint64_t>(m);
+        const double limit = elapsed + 2.0;
+        double m = static_cast<double>(static_cast<std::uint8_t>(seq - seq_));
+        if (m > limit) {
+          // Not a count the clock allows: a restarted sequence, or one stale frame (a delayed repeat). Only a
+          // second sample that continues it (+1) proves a restart; until then nothing runs.
+          const bool continues = restart_pending_ && static_cast<std::uint8_t>(seq - restart_seq_) == 1U;
+          restart_pending_ = !continues;
+          restart_seq_ = seq;
+          if (!continues) {
+            ++counters_.old_samples;
+            return d;
+          }
+          m = std::round(elapsed);
+          ++counters_.sequence_restarts;
+        } else {
+          m += 256.0 * std::floor((limit - m) / 256.0);
+        }
+        n_ += static_cast<std::uint64_t>(std::max(1.0, m));
       }
     }
     seq_ = seq;
+    restart_pending_ = false;
     last_sample_ns_ = now_ns;
     d.k = next_index(now_ns);
     d.run = true;
@@ -124,9 +146,9 @@ class SamplePacer {
   }
 
   std::uint64_t period_, start_, due_;
-  bool stepped_ = false, have_sample_ = false;
+  bool stepped_ = false, have_sample_ = false, restart_pending_ = false;
   std::uint64_t last_ = 0, n_ = 0, origin_ = 0, last_sample_ns_ = 0;
-  std::uint8_t seq_ = 0;
+  std::uint8_t seq_ = 0, restart_seq_ = 0;
   Counters counters_{};
 };
 
