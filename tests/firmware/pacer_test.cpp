@@ -156,37 +156,36 @@ TEST(SamplePacer, PeriodsAreTheStepsRunPlusThePeriodsSkippedFromTheStart) {
 }
 
 TEST(SamplePacer, ARebootedSensorIsTakenUpAgainByTheClockOnceItsNewSequenceContinues) {
-  // Samples 0-10 at 0.2 + n periods; the sensor reboots and restarts its sequence at 0 (at 11.2 P). Within
-  // kResyncPeriods (4) of sample 10 the new values (0, 1, 2) are older than 10: no step. Sequence 3 at 14.2 P,
-  // 4 periods after sample 10: its difference 3 - 10 = 249 (mod 256) is more than the clock allows (4 + 2), so
-  // it is held until the next sample continues it; sequence 4 at 15.2 P does, and is counted by the clock:
-  // n = 10 + 5.
+  // Samples 0-10 at 0.2 + n periods; the sensor reboots (200 ms) and restarts its sequence at 0: sequence 0 at
+  // 210.2 P, 200 periods after sample 10 (at least kResyncPeriods = 128). Its difference 0 - 10 = 246 (mod 256)
+  // is more than the clock allows (200 + 2), so it is held until the next sample continues it; sequence 1 at
+  // 211.2 P does, and is counted by the clock: n = 10 + 201. A reboot faster than 128 periods is taken up once
+  // its sequence passes the old one or 128 periods have passed (its samples are older than the last till then).
   SamplePacer p(kP, kStart);
   for (std::uint64_t n = 0; n <= 10; ++n) ASSERT_EQ(p.on_sample(static_cast<std::uint8_t>(n), at(2 + 10 * n)).n, n);
-  for (std::uint64_t j = 0; j < 3; ++j) {
-    EXPECT_FALSE(p.on_sample(static_cast<std::uint8_t>(j), at(112 + 10 * j)).run) << j;
-  }
-  EXPECT_FALSE(p.on_sample(3, at(142)).run) << "one frame alone does not prove a restart";
-  const SamplePacer::Decision d = p.on_sample(4, at(152));
+  EXPECT_FALSE(p.on_sample(0, at(2102)).run) << "one frame alone does not prove a restart";
+  const SamplePacer::Decision d = p.on_sample(1, at(2112));
   EXPECT_TRUE(d.run);
-  EXPECT_EQ(d.n, 15u);
-  EXPECT_EQ(d.k, 15u);
+  EXPECT_EQ(d.n, 211u);
+  EXPECT_EQ(d.k, 211u);
   EXPECT_EQ(p.counters().sequence_restarts, 1u);
-  EXPECT_EQ(p.counters().old_samples, 4u);
+  EXPECT_EQ(p.counters().old_samples, 1u);
   // And then on as usual.
-  EXPECT_EQ(p.on_sample(5, at(162)).n, 16u);
+  EXPECT_EQ(p.on_sample(2, at(2122)).n, 212u);
+  // Within 128 periods a value older than the last is a repeat or reordered, whatever the clock says.
+  EXPECT_FALSE(p.on_sample(1, at(2200)).run);
 }
 
 TEST(SamplePacer, AStaleRepeatAfterASilenceRunsNothingAndTheSensorResumesItsCount) {
-  // Samples 0-10, then 6 periods of silence, then a delayed repeat of sample 7 (its difference to 10 is 253:
-  // more than the clock allows): no step. Sample 17 follows at 17.2 P: 7 more than 10, within the clock's
-  // 7 + 2, counted as 17.
+  // Samples 0-10, then 150 periods of silence, then a delayed repeat of sample 7 (its difference to 10 is 253:
+  // more than the clock's 150 + 2): no step. Sample 161 follows at 161.2 P: 151 more than 10, within the
+  // clock's 151 + 2, counted as 161.
   SamplePacer p(kP, kStart);
   for (std::uint64_t n = 0; n <= 10; ++n) ASSERT_TRUE(p.on_sample(static_cast<std::uint8_t>(n), at(2 + 10 * n)).run);
-  EXPECT_FALSE(p.on_sample(7, at(162)).run);
-  const SamplePacer::Decision d = p.on_sample(17, at(172));
+  EXPECT_FALSE(p.on_sample(7, at(1602)).run);
+  const SamplePacer::Decision d = p.on_sample(static_cast<std::uint8_t>(161), at(1612));
   EXPECT_TRUE(d.run);
-  EXPECT_EQ(d.n, 17u);
+  EXPECT_EQ(d.n, 161u);
   EXPECT_EQ(p.counters().sequence_restarts, 0u);
 }
 

@@ -15,9 +15,10 @@
 //     that wakes late runs one step). Staleness, keepalive, status and failsafe count in these indices.
 //   - The reference follows the sensor: a sample step controls the sample's own time, n P after the first
 //     sample, n unwrapped from the 8-bit SampleSeq: the signed difference to the last sample's; after a silence
-//     of kResyncPeriods or more, the largest count congruent mod 256 that the clock allows (its periods plus
-//     two), or, when even the difference exceeds that and the next sample continues the new sequence (+1), the
-//     clock's count (the sequence restarted: a sensor reboot; one such frame alone is a stale repeat). The
+//     of kResyncPeriods (128) or more, the largest count congruent mod 256 that the clock allows (its periods
+//     plus two), or, when even the difference exceeds that and the next sample continues the new sequence
+//     (+1), the clock's count (the sequence restarted: a sensor reboot; one such frame alone is a stale
+//     repeat). The
 //     caller sets the node's reference origin to k - n (ControlNode::set_reference_origin), so a watchdog step
 //     that follows runs the reference on from the held sample's time. Within kResyncPeriods of the last
 //     sample, a sample whose sequence is not newer than the last one's (a repeat, or reordered by the bus) runs
@@ -33,8 +34,10 @@ namespace svfc::app {
 
 class SamplePacer {
  public:
-  /// A sample that comes this many periods or more after the last accepted one is counted by the clock.
-  static constexpr std::uint64_t kResyncPeriods = 4;
+  /// A sample that comes this many periods or more after the last accepted one is counted by the clock (half
+  /// the sequence's range: below it the signed difference is exact, whatever the two clocks do; a simulator
+  /// that falls behind and catches up compresses its samples in time, which only the difference survives).
+  static constexpr std::uint64_t kResyncPeriods = 128;
   /// What to do now: run step `k` (run) following the reference from step `origin` on (origin = k - n for the
   /// n-th sample after the first; on a watchdog step the origin stays).
   struct Decision {
