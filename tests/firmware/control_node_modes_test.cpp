@@ -579,5 +579,13 @@ TEST(ControlNodeModes, AnIdealActuatorInAMixedSetOfLagsIsNotPinned) {
   EXPECT_GT(largest_fin4, 1e-3) << "and so does the ideal one";
 }
 
+TEST(ControlNodeModes, ModeNamesAreTheOnesTheReportsPrint) {
+  // FC_STATUS.NodeMode's value table in hal/can/svfc.dbc (0 normal, 1 degraded, 2 failsafe) and svfc's messages.
+  EXPECT_STREQ(to_string(Mode::normal), "normal");
+  EXPECT_STREQ(to_string(Mode::degraded), "degraded");
+  EXPECT_STREQ(to_string(Mode::failsafe), "failsafe");
+  EXPECT_STREQ(to_string(static_cast<Mode>(7)), "unknown");
+}
+
 }  // namespace
 }  // namespace svfc::app

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "svfc/core/controller.hpp"
+#include "svfc/core/flight_path.hpp"
 #include "svfc/core/reference_generator.hpp"
 
 namespace svfc::core {
@@ -368,6 +369,42 @@ TEST(FloatKernels, WrapKeepsRemainderSemantics) {
   EXPECT_EQ(r.e1_rad(0), 0.1);
 }
 }  // namespace float_kernel_tests
+
+TEST(BankToTurn, TheBankFilterStepsAsDocumentedAndTurnsTheShortWay) {
+  // docs/model.md 4.5, worked by hand for a level vehicle at V = 75 m/s (v = w = 0: path heading chi = 0),
+  // k_chi 0.5 1/s, chi_rate_max 0.15 rad/s, phi_max 0.6 rad, wn 4 rad/s, dt 1 ms, governors off:
+  //   psi_d = 0.2: chi_dot_cmd = min(0.5 x 0.2, 0.15) = 0.1; atan(75 x 0.1 / 9.81) = 0.652 > 0.6: target 0.6.
+  //   step 1: acc = 16 x 0.6 = 9.6, bank 0, bank_rate 0.0096;
+  //   step 2: acc = 9.6 - 2 x 4 x 0.0096 = 9.5232, bank 9.6e-6, bank_rate 0.0096 + 9.5232e-3 = 0.0191232.
+  const GovernorConfig gov{};  // pitch and yaw governors off
+  BankToTurnConfig btt;
+  btt.enabled = true;
+  FlightPathGovernor<double> g(gov, btt, 0.1, 75.0, 9.81, 0.001);
+  ASSERT_TRUE(g.active());
+  Reference<double> in;
+  in.x1d_rad = Vec3<double>(0.0, 0.0, 0.2);
+  const Vec3<double> level = Vec3<double>::Zero();
+  FlightPathGovernor<double>::Output o = g.apply(in, level, 0.0, 0.0);
+  EXPECT_NEAR(o.reference.x1d_rad.x(), 0.0, 1e-15);
+  EXPECT_NEAR(o.reference.x1d_dot_rad_s.x(), 0.0096, 1e-15);
+  EXPECT_NEAR(o.reference.x1d_ddot_rad_s2.x(), 9.6, 1e-12);
+  o = g.apply(in, level, 0.0, 0.0);
+  EXPECT_NEAR(o.reference.x1d_rad.x(), 9.6e-6, 1e-15);
+  EXPECT_NEAR(o.reference.x1d_dot_rad_s.x(), 0.0191232, 1e-15);
+  EXPECT_NEAR(o.reference.x1d_ddot_rad_s2.x(), 9.5232, 1e-12);
+  EXPECT_EQ(o.reference.x1d_rad.z(), 0.2) << "yaw itself is not governed here";
+  // psi_d = 4.0 rad is 4 - 2 pi = -2.28 rad away the short way: a right turn, the rate and the bank saturate
+  // negative (-0.15 rad/s; atan(75 x -0.15 / 9.81) = -0.854, clamped to -0.6): step 1's bank rate -0.0096.
+  FlightPathGovernor<double> h(gov, btt, 0.1, 75.0, 9.81, 0.001);
+  in.x1d_rad.z() = 4.0;
+  o = h.apply(in, level, 0.0, 0.0);
+  EXPECT_NEAR(o.reference.x1d_dot_rad_s.x(), -0.0096, 1e-15);
+  // reset() forgets the filter: the first step again.
+  g.reset();
+  in.x1d_rad.z() = 0.2;
+  o = g.apply(in, level, 0.0, 0.0);
+  EXPECT_NEAR(o.reference.x1d_dot_rad_s.x(), 0.0096, 1e-15);
+}
 
 }  // namespace
 }  // namespace svfc::core
