@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The svfc process's own error paths, which need no CAN: bad configuration and a missing interface end
-// with a clear message and their documented exit codes.
+// The svfc process's own error paths, which need no CAN: bad configuration, plant keys, incomplete options and
+// a missing interface end with a clear message and their documented exit codes (2 usage, 4 bus), before the
+// process touches a bus or a file.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
 
 #include <cstdio>
 #include <string>
+#include <utility>
 
 namespace {
 
@@ -32,6 +34,43 @@ TEST(SvfcCli, BadConfigurationNamesTheKeyAndExits2) {
   const ProcessResult r = run_svfc("--set trigger.a_et=1.5");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("key 'trigger.a_et'"), std::string::npos) << r.output;
+}
+
+TEST(SvfcCli, PlantAndSimulatorKeysAreNotTheFirmwaresAndExit2) {
+  // The firmware owns only the controller, vehicle-model, node and reference keys (docs/model.md); the plant's,
+  // the actuators' and the disturbance's belong to svsim and must be refused, not silently ignored.
+  for (const char* set : {"plant.dt_s=1", "actuator.model=servo", "disturbance.profile=none"}) {
+    const ProcessResult r = run_svfc(std::string("--set ") + set);
+    EXPECT_EQ(r.code, 2) << set << ": " << r.output;
+    const std::string key = std::string(set).substr(0, std::string(set).find('='));
+    EXPECT_NE(r.output.find("key '" + key + "': not a firmware key"), std::string::npos) << r.output;
+  }
+  const ProcessResult list = run_svfc("--list-keys");
+  EXPECT_EQ(list.code, 0) << list.output;
+  EXPECT_NE(list.output.find("trigger.a_et = "), std::string::npos) << list.output;
+  EXPECT_EQ(list.output.find("\nplant."), std::string::npos) << list.output;
+  EXPECT_EQ(list.output.find("\nactuator."), std::string::npos) << list.output;
+}
+
+TEST(SvfcCli, IncompleteOrOutOfRangeOptionsExit2) {
+  // Each refusal names what is wrong: {arguments, a part of the message}.
+  const std::pair<const char*, const char*> kCases[] = {
+      {"--mode lockstep", "--mode lockstep needs --sync-fd"},
+      {"--mode realtime --auth-key /nonexistent/key", "--auth-key needs --auth-epoch"},
+      {"--mode realtime --auth-epoch /nonexistent/epoch", "--auth-epoch needs --auth-key"},
+      {"--mode realtime --auth-key /nonexistent/key --auth-epoch /nonexistent/e", "svfc: --auth-key: "},
+      {"--keepalive-ms -1", "--keepalive-ms"},
+      {"--no-such-option", "--no-such-option"},
+  };
+  for (const auto& [args, message] : kCases) {
+    const ProcessResult r = run_svfc(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << ": " << r.output;
+  }
+  // The key file's refusal names the file.
+  EXPECT_NE(run_svfc("--mode realtime --auth-key /nonexistent/key --auth-epoch /nonexistent/e")
+                .output.find("/nonexistent/key"),
+            std::string::npos);
 }
 
 TEST(SvfcCli, MissingInterfaceIsAClearErrorAndExits4) {

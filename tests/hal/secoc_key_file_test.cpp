@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <initializer_list>
 #include <string>
+#include <utility>
 
 #include "svfc/hal/secoc/key_file.hpp"
 
@@ -132,6 +133,29 @@ TEST_F(KeyFile, RefusesWhatIsNotARegularFile) {
   EXPECT_EQ(load_key_file(nullptr, key, &r), Status::invalid_argument);
   EXPECT_EQ(load_key_file("", key, nullptr), Status::invalid_argument);
   EXPECT_EQ(key, Key{});
+}
+
+TEST(FileProblemNames, AreTheEnumeratorsSpellingsAndNeverNull) {
+  // The header promises stable short names: each is the enumerator's own spelling as key_file.hpp declares it
+  // (typed here from the declaration, in its order), and a value outside the enum still gets a string.
+  const std::pair<FileProblem, const char*> kNames[] = {
+      {FileProblem::none, "none"},
+      {FileProblem::cannot_open, "cannot_open"},
+      {FileProblem::symlink, "symlink"},
+      {FileProblem::not_regular, "not_regular"},
+      {FileProblem::wrong_owner, "wrong_owner"},
+      {FileProblem::too_permissive, "too_permissive"},
+      {FileProblem::bad_size, "bad_size"},
+      {FileProblem::bad_content, "bad_content"},
+      {FileProblem::weak_key, "weak_key"},
+      {FileProblem::read_failed, "read_failed"},
+      {FileProblem::write_failed, "write_failed"},
+  };
+  for (const auto& [problem, name] : kNames) {
+    ASSERT_NE(to_string(problem), nullptr);
+    EXPECT_STREQ(to_string(problem), name);
+  }
+  EXPECT_STREQ(to_string(static_cast<FileProblem>(200)), "unknown");
 }
 
 TEST_F(KeyFile, RefusesWrongSizesAndContent) {

@@ -129,6 +129,34 @@ TEST(Cli, RunWritesTraceAndSummary) {
   }
 }
 
+std::string file_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Cli, TraceNoneWritesTheSameSummaryAndNoTrace) {
+  // --trace none only drops the per-step text: the summary is computed from the same records, so it must be the
+  // same file byte for byte (the in-process summary carries no wall-clock figure).
+  const std::string with = ::testing::TempDir() + "svsim_cli_trace_csv";
+  const std::string without = ::testing::TempDir() + "svsim_cli_trace_none";
+  std::filesystem::remove_all(with);
+  std::filesystem::remove_all(without);
+  ASSERT_EQ(run_cli({"svsim", "run", "--duration", "2", "--out-dir", with, "--quiet"}), 0);
+  ASSERT_EQ(run_cli({"svsim", "run", "--duration", "2", "--out-dir", without, "--quiet", "--trace", "none"}), 0);
+  EXPECT_TRUE(std::filesystem::exists(with + "/trace.csv"));
+  EXPECT_FALSE(std::filesystem::exists(without + "/trace.csv"));
+  const std::string a = file_text(with + "/summary.json");
+  EXPECT_NE(a.find("\"steps\": 2000"), std::string::npos);
+  EXPECT_EQ(file_text(without + "/summary.json"), a);
+  // A value that is not a trace format is refused (exit 2) before the output folder exists.
+  const std::string bad = ::testing::TempDir() + "svsim_cli_trace_bad";
+  std::filesystem::remove_all(bad);
+  EXPECT_EQ(run_cli({"svsim", "run", "--duration", "0.01", "--out-dir", bad, "--trace", "parquet"}), kExitUsage);
+  EXPECT_FALSE(std::filesystem::exists(bad));
+}
+
 TEST(Cli, ErrorsGiveExitCodes) {
   const std::string dir = ::testing::TempDir() + "svsim_cli_err";
   EXPECT_EQ(run_cli({"svsim", "run", "--scenario", "nope", "--out-dir", dir}), kExitUsage);

@@ -111,6 +111,7 @@ struct RunCommand {
   std::optional<double> data_bitrate_bit_s;
   std::string initial_attitude;
   std::string auth_key, auth_epoch_dir;
+  std::string trace = "csv";
 };
 
 void add_run_options(CLI::App& app, RunCommand& rc) {
@@ -122,6 +123,9 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
       ->check(number_in(kPositive));
   app.add_option("--scalar", rc.scalar, "Controller arithmetic: double (host) | float (board)")->capture_default_str();
   app.add_option("--out-dir", rc.out_dir, "Write trace.csv and summary.json here")->required();
+  app.add_option("--trace", rc.trace, "csv (default): DIR/trace.csv, one row per step | none: the summary only")
+      ->check(CLI::IsMember({"csv", "none"}))
+      ->capture_default_str();
   app.add_flag("--quiet", rc.quiet, "Do not print the summary table");
   app.add_option("--initial-attitude", rc.initial_attitude, "PHI,THETA,PSI in rad, instead of the scenario's X1(0)");
   app.add_flag("--can-fd", rc.can_fd,
@@ -154,15 +158,41 @@ Scenario scenario_of(const RunCommand& rc) {
   return sc;
 }
 
-/// Write the run's outputs; shared by run and hil.
+/// Write the run's outputs; shared by run and hil. `trace_path` is empty under --trace none.
 void write_outputs(const RunCommand& rc, const RunSummary& s, const std::string& trace_path) {
   const std::string summary_path = rc.out_dir + "/summary.json";
   std::ofstream js(summary_path);
   write_summary_json(js, s);
   if (!js) throw std::runtime_error("cannot write " + summary_path);
   if (!rc.quiet) print_summary_table(std::cout, s);
-  std::cout << "wrote " << trace_path << " and " << summary_path << '\n';
+  if (trace_path.empty()) std::cout << "wrote " << summary_path << '\n';
+  else std::cout << "wrote " << trace_path << " and " << summary_path << '\n';
 }
+
+/// The run's trace: DIR/trace.csv written by a TraceWriter, or nothing under --trace none (sweeps and timing
+/// runs: the summary is the same, the formatting and the writer's thread are not paid for).
+class TraceOutput {
+ public:
+  explicit TraceOutput(const RunCommand& rc) {
+    if (rc.trace == "none") return;
+    path_ = rc.out_dir + "/trace.csv";
+    file_.open(path_);
+    if (!file_) throw std::runtime_error("cannot write " + path_);
+    writer_.emplace(file_);
+  }
+  /// The sink for the runner: empty (no call per step) under --trace none.
+  StepSink sink() {
+    if (!writer_) return {};
+    return [w = &*writer_](const StepRecord& r) { w->write(r); };
+  }
+  /// DIR/trace.csv, or empty under --trace none. The rows still queued are written when this object goes.
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::ofstream file_;
+  std::optional<TraceWriter> writer_;
+};
 
 Settings run_flags(const RunCommand& rc) {
   Settings s;
@@ -202,12 +232,9 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
   if (!rc.auth_key.empty()) opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, true);
   std::filesystem::create_directories(rc.out_dir);
-  const std::string trace_path = rc.out_dir + "/trace.csv";
-  std::ofstream trace(trace_path);
-  if (!trace) throw std::runtime_error("cannot write " + trace_path);
-  TraceWriter writer(trace);
-  const RunSummary s = run_closed_loop(cfg, sc, opt, [&writer](const StepRecord& r) { writer.write(r); });
-  write_outputs(rc, s, trace_path);
+  TraceOutput trace(rc);
+  const RunSummary s = run_closed_loop(cfg, sc, opt, trace.sink());
+  write_outputs(rc, s, trace.path());
   return kExitOk;
 }
 
@@ -283,12 +310,9 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.
   if (h.opt.rt_priority) (void)enter_realtime_priority();
-  const std::string trace_path = rc.out_dir + "/trace.csv";
-  std::ofstream trace(trace_path);
-  if (!trace) throw std::runtime_error("cannot write " + trace_path);
-  TraceWriter writer(trace);
-  const RunSummary s = run_hil(cfg, sc, h.opt, [&writer](const StepRecord& r) { writer.write(r); });
-  write_outputs(rc, s, trace_path);
+  TraceOutput trace(rc);
+  const RunSummary s = run_hil(cfg, sc, h.opt, trace.sink());
+  write_outputs(rc, s, trace.path());
   return kExitOk;
 }
 

@@ -58,9 +58,7 @@ class SamplePacer {
   /// The time at which the next step runs on the clock if no new sample has come by then.
   [[nodiscard]] std::uint64_t watchdog_ns() const noexcept { return due_ + period_ / 2; }
 
-  /// The index of the step that ran last (0 before any) and the number of periods the loop has run: steps run
-  /// plus periods skipped.
-  [[nodiscard]] std::uint64_t last_step() const noexcept { return last_; }
+  /// The number of periods the loop has run: steps run plus periods skipped (0 before any step).
   [[nodiscard]] std::uint64_t periods() const noexcept { return stepped_ ? last_ + 1 : 0; }
 
   /// A new complete sample with sequence `seq` (SampleSeq, 8 bits) arrived at `now_ns`.
@@ -133,7 +131,6 @@ class SamplePacer {
     return d;
   }
 
-  [[nodiscard]] std::uint64_t period_ns() const noexcept { return period_; }
   [[nodiscard]] const Counters& counters() const noexcept { return counters_; }
 
  private:
