@@ -84,6 +84,11 @@ if(NOT SVFC_SANITIZE)
   target_include_directories(hal_secoc_no_alloc_tests PRIVATE support)
 endif()
 
+# The SocketCAN backend's error naming, which needs no interface.
+svfc_test(hal_socketcan_unit_tests LABEL unit
+  SOURCES hal/socketcan_errno_test.cpp
+  LIBS svfc_hal_socketcan)
+
 # Host-in-the-loop over real vcan: label hil, run inside the VM by scripts/test.sh.
 svfc_test(hil_tests LABEL hil
   SOURCES sim_host/hil_test.cpp hal/socketcan_test.cpp

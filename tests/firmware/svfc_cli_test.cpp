@@ -4,7 +4,9 @@
 // process touches a bus or a file.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <string>
@@ -71,6 +73,23 @@ TEST(SvfcCli, IncompleteOrOutOfRangeOptionsExit2) {
   EXPECT_NE(run_svfc("--mode realtime --auth-key /nonexistent/key --auth-epoch /nonexistent/e")
                 .output.find("/nonexistent/key"),
             std::string::npos);
+}
+
+TEST(SvfcCli, AnEpochFileThatCannotBeAdvancedExits2) {
+  // A good key (the FIPS-197 test key as 32 hex digits, mode 0600) with an epoch file in a missing folder: the
+  // epoch cannot be advanced, so the node must not start (a reused epoch would reuse freshness values).
+  const std::string key = ::testing::TempDir() + "svfc_cli_key.hex";
+  std::remove(key.c_str());
+  const int fd = ::open(key.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  ASSERT_GE(fd, 0);
+  const char hex[] = "2b7e151628aed2a6abf7158809cf4f3c\n";
+  ASSERT_EQ(::write(fd, hex, sizeof hex - 1), static_cast<ssize_t>(sizeof hex - 1));
+  ::close(fd);
+  const ProcessResult r = run_svfc("--mode realtime --auth-key " + key + " --auth-epoch /nonexistent/dir/svfc.epoch");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("svfc: --auth-epoch: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/dir/svfc.epoch"), std::string::npos) << r.output;
+  std::remove(key.c_str());
 }
 
 TEST(SvfcCli, MissingInterfaceIsAClearErrorAndExits4) {

@@ -17,9 +17,9 @@
 #include <ctime>
 
 namespace svfc::hal {
-namespace {
-Status from_errno(int e) noexcept {
-  switch (e) {
+
+Status status_of_errno(int os_errno) noexcept {
+  switch (os_errno) {
     case EAGAIN:
       return Status::would_block;
     case ENOBUFS:
@@ -40,6 +40,7 @@ Status from_errno(int e) noexcept {
   }
 }
 
+namespace {
 canid_t raw_id(const CanFrame& f) noexcept {
   canid_t id = f.id;
   if (f.extended) id |= CAN_EFF_FLAG;
@@ -61,7 +62,7 @@ Status SocketCanBus::open(const char* ifname, int* os_errno, bool fd) noexcept {
   const auto fail = [&](int e) {
     if (os_errno != nullptr) *os_errno = e;
     close();
-    return from_errno(e);
+    return status_of_errno(e);
   };
   fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (fd_ < 0) return fail(errno);
@@ -152,7 +153,7 @@ std::size_t SocketCanBus::send_batch(const CanFrame* frames, std::size_t n, Stat
       // The first frame not taken failed; the rest of the batch is not tried (the queue is full or the
       // interface went away: the same answer as send() would give each of them).
       const int e = r < 0 ? errno : EIO;
-      const Status s = (e == EAGAIN || e == ENOBUFS) ? Status::tx_queue_full : from_errno(e);
+      const Status s = (e == EAGAIN || e == ENOBUFS) ? Status::tx_queue_full : status_of_errno(e);
       for (std::size_t j = done; j < m; ++j) {
         if (status != nullptr) status[index[j]] = s;
         if (s == Status::tx_queue_full) ++counters_.tx_dropped;
@@ -186,7 +187,7 @@ Status SocketCanBus::send(const CanFrame& f, std::uint64_t tx_deadline_us) noexc
     ++counters_.tx_dropped;
     return Status::tx_queue_full;
   }
-  return from_errno(e);
+  return status_of_errno(e);
 }
 
 Status SocketCanBus::receive(CanFrame& out) noexcept {
@@ -200,7 +201,7 @@ Status SocketCanBus::receive(CanFrame& out) noexcept {
   msg.msg_control = control;
   msg.msg_controllen = sizeof control;
   const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
-  if (n < 0) return from_errno(errno);
+  if (n < 0) return status_of_errno(errno);
   if (n != static_cast<ssize_t>(CAN_MTU) && n != static_cast<ssize_t>(CANFD_MTU)) return Status::io_error;
   out = CanFrame{};
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
@@ -252,7 +253,7 @@ Status SocketCanBus::set_filters(const CanFilter* filters, std::size_t n) noexce
     n = 1;
   }
   if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, kf, static_cast<socklen_t>(n * sizeof(can_filter))) < 0) {
-    return from_errno(errno);
+    return status_of_errno(errno);
   }
   return Status::ok;
 }

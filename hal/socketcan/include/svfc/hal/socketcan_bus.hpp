@@ -14,6 +14,12 @@
 
 namespace svfc::hal {
 
+/// How this backend names an OS error (`errno` of a socket call) in the one status vocabulary: EAGAIN
+/// would_block; ENOBUFS tx_queue_full (the interface's transmit queue is full); ENETDOWN, ENODEV, ENXIO
+/// interface_down; EPERM, EACCES permission_denied; EAFNOSUPPORT, EPROTONOSUPPORT, ENOPROTOOPT not_supported
+/// (no CAN in the kernel, or an option the interface lacks); anything else io_error. Pure, O(1).
+[[nodiscard]] Status status_of_errno(int os_errno) noexcept;
+
 class SocketCanBus final : public CanBus {
  public:
   SocketCanBus() = default;
