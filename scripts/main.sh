@@ -4,10 +4,13 @@
 # over SocketCAN vcan0 (lockstep), each with and without the event trigger, printing the bus traffic and
 # the accuracy summary. When this kernel has no CAN, scripts/vcan-vm.sh runs it inside Debian's kernel
 # under qemu. Outputs: out/hil-<scenario>[-no-trigger]/ (trace.csv, summary.json, candump.log).
-# Extra arguments go to every svsim hil call (e.g. --dt 0.0005, --trigger norm).
+# Extra arguments go to every svsim hil call (e.g. --dt 0.0005, --trigger norm). With --spin (both processes
+# poll the lockstep channel instead of sleeping: docs/performance.md) the VM gets 2 vCPUs, one per process.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh host
 cmake --preset host-release >/dev/null
 cmake --build --preset host-release -j "$(nproc)" --target svsim svfc
-exec bash scripts/vcan-vm.sh -- bash scripts/hil-paper.sh "$@"
+vm=()
+for a in "$@"; do [ "$a" = --spin ] && vm=(--cpus 2); done
+exec bash scripts/vcan-vm.sh "${vm[@]}" -- bash scripts/hil-paper.sh "$@"

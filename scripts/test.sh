@@ -8,7 +8,8 @@
 #                           allocation-counting suites among them); clang-tidy on firmware/, hal/ and
 #                           common/ with its compile commands (scripts/clang-tidy.sh); then the test preset hil runs the
 #                           host-in-the-loop tests over real SocketCAN vcan (inside the qemu VM of
-#                           scripts/vcan-vm.sh when this kernel has no CAN); with its svsim,
+#                           scripts/vcan-vm.sh when this kernel has no CAN; the one test that needs 2 CPUs,
+#                           svsim hil --spin, as preset hil-2cpu in a VM of two); with its svsim,
 #                           tests/scripts/slurm_test.sh runs a campaign on a one-node Slurm cluster it
 #                           starts (as root)
 #   cortex-m7               bare-metal images (sizes printed, heap/exceptions rejected by the linker), the
@@ -34,6 +35,8 @@ bash scripts/clang-tidy.sh build/host-release
 echo "=== Slurm: one-node cluster (munged, slurmctld, slurmd), a campaign as a job array, merged = local run"
 bash tests/scripts/slurm_test.sh build/host-release/sim_host/svsim
 bash scripts/vcan-vm.sh -- ctest --preset hil
+# svsim hil --spin needs 2 CPUs: its test in a VM of two.
+bash scripts/vcan-vm.sh --cpus 2 -- ctest --preset hil-2cpu
 echo "=== preset cortex-m7: images, sizes, self-test and instruction count under qemu-system-arm"
 cmake --workflow --preset cortex-m7
 echo "=== preset aarch64: cross-built svfc, HAL and unit tests under qemu-aarch64-static"

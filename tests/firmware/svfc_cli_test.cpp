@@ -62,6 +62,7 @@ TEST(SvfcCli, IncompleteOrOutOfRangeOptionsExit2) {
       {"--mode realtime --auth-epoch /nonexistent/epoch", "--auth-epoch needs --auth-key"},
       {"--mode realtime --auth-key /nonexistent/key --auth-epoch /nonexistent/e", "svfc: --auth-key: "},
       {"--keepalive-ms -1", "--keepalive-ms"},
+      {"--mode realtime --spin", "--spin: only in --mode lockstep"},
       {"--no-such-option", "--no-such-option"},
   };
   for (const auto& [args, message] : kCases) {

@@ -219,5 +219,60 @@ TEST(SocketCan, ABatchGoesOutInOrderAndAFrameItCannotCarryIsRefusedAlone) {
   EXPECT_EQ(count(drain(rx), 0x3B6, false), static_cast<int>(SocketCanBus::kMaxBatch));
 }
 
+TEST(SocketCan, FramesReadAheadComeOutInOrderOneByOneAndKeepTheBusReadable) {
+  // receive() takes up to kMaxBatch waiting frames in one recvmmsg and hands them out one per call: 2 batches
+  // and 3 frames more (35 frames) must come out exactly in the order sent, each counted once, with
+  // wait_readable() ok while frames are held though the kernel's queue may be empty.
+  REQUIRE_VCAN();
+  SocketCanBus tx, rx;
+  open_pair(tx, rx, CanFilter{0x3C0, 0x7F0, false});  // 0x3C0-0x3CF
+  if (HasFatalFailure()) return;
+  constexpr std::size_t kSent = 2 * SocketCanBus::kMaxBatch + 3;
+  for (std::size_t i = 0; i < kSent; ++i) {
+    CanFrame f = frame(0x3C0 + static_cast<std::uint32_t>(i % 16), false, 8);
+    f.data[7] = static_cast<std::uint8_t>(i);  // the sending order
+    ASSERT_EQ(tx.send(f), Status::ok) << i;
+  }
+  ASSERT_EQ(rx.wait_readable(500000), Status::ok);
+  CanFrame first;
+  ASSERT_EQ(rx.receive(first), Status::ok);
+  EXPECT_EQ(first.data[7], 0u);
+  EXPECT_EQ(rx.counters().rx_frames, 1u);  // counted when handed out, not when read ahead
+  std::vector<CanFrame> rest = drain(rx);
+  ASSERT_EQ(rest.size(), kSent - 1);
+  for (std::size_t i = 1; i < kSent; ++i) {
+    const CanFrame& f = rest[i - 1];
+    EXPECT_EQ(f.id, 0x3C0 + i % 16) << i;
+    EXPECT_EQ(f.len, 8u) << i;
+    EXPECT_EQ(f.data[7], static_cast<std::uint8_t>(i)) << i;
+    EXPECT_GT(f.timestamp_us, 0u) << i;
+  }
+  EXPECT_EQ(rx.counters().rx_frames, kSent);
+  CanFrame none;
+  EXPECT_EQ(rx.receive(none), Status::would_block);
+  EXPECT_EQ(rx.wait_readable(1000), Status::timeout);
+  // Fewer frames than a batch: the first receive() takes them all from the kernel, whose queue is then empty;
+  // the bus must still be readable until the last one is handed out (a poll of the socket would say no).
+  for (std::uint32_t id : {0x3C1U, 0x3C2U, 0x3C3U}) ASSERT_EQ(tx.send(frame(id)), Status::ok);
+  ASSERT_EQ(rx.wait_readable(500000), Status::ok);
+  ASSERT_EQ(rx.receive(first), Status::ok);
+  EXPECT_EQ(first.id, 0x3C1u);
+  EXPECT_EQ(rx.wait_readable(0), Status::ok);
+  ASSERT_EQ(rx.receive(first), Status::ok);
+  EXPECT_EQ(first.id, 0x3C2u);
+  EXPECT_EQ(rx.wait_readable(0), Status::ok);
+  ASSERT_EQ(rx.receive(first), Status::ok);
+  EXPECT_EQ(first.id, 0x3C3u);
+  EXPECT_EQ(rx.receive(none), Status::would_block);
+  // Closing drops what was read ahead.
+  ASSERT_EQ(tx.send(frame(0x3C4)), Status::ok);
+  ASSERT_EQ(tx.send(frame(0x3C5)), Status::ok);
+  ASSERT_EQ(rx.wait_readable(500000), Status::ok);
+  ASSERT_EQ(rx.receive(first), Status::ok);
+  rx.close();
+  EXPECT_EQ(rx.wait_readable(0), Status::interface_down);
+  EXPECT_EQ(rx.receive(none), Status::interface_down);
+}
+
 }  // namespace
 }  // namespace svfc::hal

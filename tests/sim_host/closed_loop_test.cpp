@@ -2,6 +2,8 @@
 // The closed loop of the paper's scenarios, in one process.
 #include <gtest/gtest.h>
 
+#include <sched.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -184,6 +186,30 @@ TEST(Cli, RtPriorityIsRefusedOutsideRealtime) {
   const std::string dir = ::testing::TempDir() + "svsim_cli_rt_refused";
   std::filesystem::remove_all(dir);
   EXPECT_EQ(run_cli({"svsim", "hil", "--rt-priority", "--duration", "0.01", "--out-dir", dir}), kExitUsage);
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+TEST(Cli, SpinIsRefusedOutsideLockstepAndOnOneCpu) {
+  // --spin polls the side channel: meaningless in realtime, and on a single CPU the poller would keep its peer
+  // from answering. Both refused (exit 2) before any output exists; the CPU count is this thread's affinity.
+  const std::string dir = ::testing::TempDir() + "svsim_cli_spin_refused";
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(run_cli({"svsim", "hil", "--spin", "--timing", "realtime", "--duration", "0.01", "--out-dir", dir}),
+            kExitUsage);
+  EXPECT_FALSE(std::filesystem::exists(dir));
+  cpu_set_t all, one;
+  ASSERT_EQ(sched_getaffinity(0, sizeof all, &all), 0);
+  CPU_ZERO(&one);
+  for (std::size_t c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &all)) {
+      CPU_SET(c, &one);
+      break;
+    }
+  }
+  ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+  const int code = run_cli({"svsim", "hil", "--spin", "--duration", "0.01", "--out-dir", dir});
+  ASSERT_EQ(sched_setaffinity(0, sizeof all, &all), 0);
+  EXPECT_EQ(code, kExitUsage);
   EXPECT_FALSE(std::filesystem::exists(dir));
 }
 

@@ -7,6 +7,7 @@
 #include <linux/can.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <sched.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -92,6 +93,39 @@ TEST(Hil, LockstepMatchesTheInProcessRunExactly) {
   const std::string log = slurp(h + "/candump.log");
   EXPECT_TRUE(std::regex_search(log, std::regex(R"(\(\d{10}\.\d{6}\) vcan0 0A0#[0-9A-F]{10}\n)")));
   EXPECT_TRUE(std::regex_search(log, std::regex(R"(\(\d{10}\.\d{6}\) vcan0 110#[0-9A-F]{16}\n)")));
+}
+
+TEST(Hil, SpinningLockstepIsTheBlockingRunExactly) {
+  // --spin changes only how each side waits for the other's side-channel message (polling before blocking):
+  // every trace and every count must be those of the blocking run, also with frames lost on the bus. It needs
+  // 2 CPUs (refused on one), so it runs in a 2-vCPU VM: ctest --preset hil-2cpu (scripts/test.sh).
+  REQUIRE_VCAN();
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  ASSERT_EQ(sched_getaffinity(0, sizeof set, &set), 0);
+  ASSERT_GE(CPU_COUNT(&set), 2) << "--spin needs 2 CPUs: run through scripts/vcan-vm.sh --cpus 2 (preset hil-2cpu)";
+  const std::vector<std::vector<std::string>> cases = {
+      {"--scenario", "paper-4.1", "--duration", "3"},
+      {"--scenario", "pitch-sine", "--profile", "flyable", "--actuator", "servo", "--duration", "2", "--fault",
+       "loss:dir=sensor,p=0.05", "--fault", "loss:dir=actuator,p=0.05"}};
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string a = dir("blocking" + std::to_string(i)), b = dir("spinning" + std::to_string(i));
+    std::vector<std::string> blocking = {"svsim", "hil", "--firmware", kFirmware, "--quiet", "--no-candump"};
+    blocking.insert(blocking.end(), cases[i].begin(), cases[i].end());
+    std::vector<std::string> spinning = blocking;
+    blocking.insert(blocking.end(), {"--out-dir", a});
+    spinning.insert(spinning.end(), {"--out-dir", b, "--spin"});
+    ASSERT_EQ(cli(blocking), 0) << i;
+    ASSERT_EQ(cli(spinning), 0) << i;
+    const std::string ta = slurp(a + "/trace.csv");
+    ASSERT_GT(ta.size(), 1000u);
+    EXPECT_TRUE(ta == slurp(b + "/trace.csv")) << "case " << i << ": the spinning run's trace differs";
+    const nlohmann::json sa = load(a + "/summary.json"), sb = load(b + "/summary.json");
+    for (const char* k : {"events", "steps", "rms_error_after_1s"}) EXPECT_EQ(sa[k], sb[k]) << i << ' ' << k;
+    for (const char* k : {"actuator_frames", "keepalive_frames", "sensor_frames", "by_actuator", "accounting"}) {
+      EXPECT_EQ(sa["can"][k], sb["can"][k]) << i << ' ' << k;
+    }
+  }
 }
 
 TEST(Hil, LockstepInFloatMatchesTheInProcessFloatRun) {

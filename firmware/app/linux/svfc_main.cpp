@@ -16,10 +16,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include <poll.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -72,6 +72,7 @@ struct Options {
   long max_steps = 0;
   std::string report;
   bool rt_priority = false;
+  bool spin = false;
   bool can_fd = false;
   std::string auth_key, auth_epoch;  ///< Authenticated frames (hal/can/secured.hpp): the key and the epoch file.
 };
@@ -114,14 +115,31 @@ CLI::Validator finite_in(double lo, double hi) {
       "FINITE", "finite");
 }
 
-/// Receive one side-channel message with a timeout; 0 on timeout, -1 on end of channel, else its size.
-ssize_t recv_message(int fd, void* buf, std::size_t size, double timeout_s) {
-  pollfd p{fd, POLLIN, 0};
-  const int r = ::poll(&p, 1, static_cast<int>(timeout_s * 1000.0));
-  if (r == 0) return 0;
-  if (r < 0) return errno == EINTR ? 0 : -1;
-  const ssize_t n = ::recv(fd, buf, size, 0);
-  return n <= 0 ? -1 : n;
+/// Give the side channel's blocking receive a timeout (SO_RCVTIMEO), so that one recv(2) per message waits
+/// for it, instead of a poll(2) and a recv(2). false if the socket refuses.
+bool set_receive_timeout(int fd, double timeout_s) {
+  const double whole = std::floor(timeout_s);
+  timeval tv{static_cast<time_t>(whole), static_cast<suseconds_t>((timeout_s - whole) * 1e6)};
+  if (tv.tv_sec == 0 && tv.tv_usec == 0) tv.tv_usec = 1;  // (zero would mean: wait for ever)
+  return ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv) == 0;
+}
+
+/// Receive one side-channel message, waiting at most the socket's receive timeout (set_receive_timeout):
+/// 0 on timeout or a signal (the caller checks g_stop), -1 on end of channel or error, else its size. With
+/// `spin`, first poll for up to kLockstepSpin_ns (lockstep.hpp).
+ssize_t recv_message(int fd, void* buf, std::size_t size, bool spin) {
+  const auto result = [](ssize_t n) -> ssize_t {
+    if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
+    return n == 0 ? -1 : n;
+  };
+  if (spin) {
+    const std::uint64_t until = now_ns() + svfc::app::kLockstepSpin_ns;
+    do {
+      const ssize_t n = ::recv(fd, buf, size, MSG_DONTWAIT);
+      if (n >= 0 || (errno != EAGAIN && errno != EWOULDBLOCK)) return result(n);
+    } while (now_ns() < until && !g_stop);
+  }
+  return result(::recv(fd, buf, size, 0));
 }
 
 /// Authenticated frames: before the first step, until this node's receivers have their freshness and its
@@ -154,11 +172,15 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
   bus.set_observer(&TickMatch::observe, &match);
   svfc::app::LockstepAck ready;
   ready.step = svfc::app::kLockstepReady;
+  if (!set_receive_timeout(o.sync_fd, o.peer_timeout_s)) {
+    std::cerr << "svfc: --sync-fd " << o.sync_fd << " is not a socket: " << std::strerror(errno) << '\n';
+    return kExitUsage;
+  }
   if (::send(o.sync_fd, &ready, sizeof ready, MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof ready)) return kExitDeadPeer;
   // Each message: a tick (largest), an end, or nothing within the peer timeout.
   svfc::app::LockstepTick tick;
   for (std::uint64_t k = 0;; ++k) {
-    const ssize_t n = recv_message(o.sync_fd, &tick, sizeof tick, o.peer_timeout_s);
+    const ssize_t n = recv_message(o.sync_fd, &tick, sizeof tick, o.spin);
     if (g_stop) return kExitOk;
     if (n == 0) {
       std::cerr << "svfc: no lockstep tick for " << o.peer_timeout_s << " s at step " << k
@@ -447,6 +469,9 @@ static int svfc_main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--report", o.report, "Realtime: write the jitter report (JSON) here");
   app.add_flag("--rt-priority", o.rt_priority, "Realtime: SCHED_FIFO 50 and mlockall when permitted");
+  app.add_flag("--spin", o.spin,
+               "Lockstep: poll the side channel for up to 2 ms before blocking (no sleep, no wake-up: faster when "
+               "both processes have a CPU)");
   app.add_flag("--can-fd", o.can_fd, "Open the interface for CAN FD frames");
   app.add_option("--auth-key", o.auth_key,
                  "Authenticated frames (AES-128-CMAC, hal/can/secured.hpp): the pre-shared key file (16 bytes "
@@ -488,6 +513,15 @@ static int svfc_main(int argc, char** argv) {
   if (!err) err = svfc::config::load_reference_table(cfg);
   if (err) {
     std::cerr << "svfc: configuration error: " << err->message() << '\n';
+    return kExitUsage;
+  }
+  if (o.spin && o.mode != "lockstep") {
+    std::cerr << "svfc: --spin: only in --mode lockstep (realtime steps are paced by the samples)\n";
+    return kExitUsage;
+  }
+  if (o.spin && svfc::app::usable_cpus() < 2) {
+    std::cerr << "svfc: --spin: needs 2 CPUs (this process may use " << svfc::app::usable_cpus()
+              << "): a poller on the only CPU keeps the simulator from answering\n";
     return kExitUsage;
   }
   if (o.mode == "lockstep" && o.sync_fd < 0) {

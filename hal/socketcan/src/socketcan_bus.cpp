@@ -55,6 +55,8 @@ void SocketCanBus::close() noexcept {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
   fd_frames_ = false;
+  rx_count_ = 0;
+  rx_next_ = 0;
 }
 
 Status SocketCanBus::open(const char* ifname, int* os_errno, bool fd) noexcept {
@@ -190,19 +192,50 @@ Status SocketCanBus::send(const CanFrame& f, std::uint64_t tx_deadline_us) noexc
   return status_of_errno(e);
 }
 
+Status SocketCanBus::read_ahead() noexcept {
+  static_assert(sizeof(canfd_frame) == kRawFrameBytes, "a slot holds one CAN FD frame");
+  static_assert(CMSG_SPACE(sizeof(timeval)) + CMSG_SPACE(sizeof(std::uint32_t)) <= kRawControlBytes,
+                "a slot holds the timestamp and the overflow count");
+  static_assert(alignof(canfd_frame) <= 8 && alignof(cmsghdr) <= 8, "the slots' alignment");
+  rx_count_ = 0;
+  rx_next_ = 0;
+  iovec iov[kMaxBatch];
+  mmsghdr msgs[kMaxBatch]{};
+  for (std::size_t i = 0; i < kMaxBatch; ++i) {
+    iov[i] = iovec{rx_[i].frame, kRawFrameBytes};
+    msgs[i].msg_hdr.msg_iov = &iov[i];
+    msgs[i].msg_hdr.msg_iovlen = 1;
+    msgs[i].msg_hdr.msg_control = rx_[i].control;
+    msgs[i].msg_hdr.msg_controllen = kRawControlBytes;
+  }
+  const int n = ::recvmmsg(fd_, msgs, static_cast<unsigned>(kMaxBatch), MSG_DONTWAIT, nullptr);
+  if (n < 0) return status_of_errno(errno);
+  if (n == 0) return Status::would_block;
+  for (int i = 0; i < n; ++i) {
+    rx_[i].len = msgs[i].msg_len;
+    rx_[i].control_len = msgs[i].msg_hdr.msg_controllen;
+  }
+  rx_count_ = static_cast<std::size_t>(n);
+  return Status::ok;
+}
+
 Status SocketCanBus::receive(CanFrame& out) noexcept {
   if (fd_ < 0) return Status::interface_down;
-  canfd_frame raw{};  // large enough for both MTUs; the length read tells which one arrived
-  iovec iov{&raw, sizeof raw};
-  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timeval)) + CMSG_SPACE(sizeof(std::uint32_t))];
+  if (rx_next_ == rx_count_) {
+    const Status s = read_ahead();
+    if (s != Status::ok) return s;
+  }
+  return take(rx_[rx_next_++], out);
+}
+
+Status SocketCanBus::take(const RxSlot& slot, CanFrame& out) noexcept {
+  if (slot.len != CAN_MTU && slot.len != CANFD_MTU) return Status::io_error;
+  canfd_frame raw{};  // (a classic frame fills its first CAN_MTU bytes; the rest stays zero)
+  std::memcpy(&raw, slot.frame, slot.len);
+  // The control messages through the CMSG macros, which walk a msghdr.
   msghdr msg{};
-  msg.msg_iov = &iov;
-  msg.msg_iovlen = 1;
-  msg.msg_control = control;
-  msg.msg_controllen = sizeof control;
-  const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
-  if (n < 0) return status_of_errno(errno);
-  if (n != static_cast<ssize_t>(CAN_MTU) && n != static_cast<ssize_t>(CANFD_MTU)) return Status::io_error;
+  msg.msg_control = const_cast<unsigned char*>(slot.control);
+  msg.msg_controllen = slot.control_len;
   out = CanFrame{};
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
     if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_TIMESTAMP) {
@@ -216,7 +249,7 @@ Status SocketCanBus::receive(CanFrame& out) noexcept {
       kernel_drops_ = drops;
     }
   }
-  out.fd = n == static_cast<ssize_t>(CANFD_MTU);
+  out.fd = slot.len == CANFD_MTU;
   const std::size_t max = out.fd ? kFdMaxData : kClassicMaxData;
   out.len = raw.len > max ? static_cast<std::uint8_t>(max) : raw.len;
   if (out.fd) {
@@ -260,6 +293,7 @@ Status SocketCanBus::set_filters(const CanFilter* filters, std::size_t n) noexce
 
 Status SocketCanBus::wait_readable(std::uint32_t timeout_us) noexcept {
   if (fd_ < 0) return Status::interface_down;
+  if (rx_next_ < rx_count_) return Status::ok;  // read-ahead frames are held
   pollfd p{fd_, POLLIN, 0};
   timespec ts{static_cast<time_t>(timeout_us / 1000000U), static_cast<long>((timeout_us % 1000000U) * 1000U)};
   const int r = ::ppoll(&p, 1, &ts, nullptr);

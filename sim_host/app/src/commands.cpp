@@ -12,6 +12,7 @@
 #include <optional>
 #include <sstream>
 
+#include "svfc/app/lockstep.hpp"
 #include "svsim/campaign/campaign.hpp"
 #include "svsim/config/sim_config.hpp"
 #include "svsim/runners/closed_loop.hpp"
@@ -274,6 +275,9 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
   app.add_flag("--rt-priority", h.opt.rt_priority,
                "Realtime: svfc at SCHED_FIFO 50, svsim at nice -20 (below svfc, outside the RT budget), mlockall, when "
                "permitted");
+  app.add_flag("--spin", h.opt.spin,
+               "Lockstep: both processes poll the side channel for up to 2 ms before blocking (no sleep, no wake-up: "
+               "faster when each has a CPU of its own)");
   app.add_option("--peer-timeout", h.opt.peer_timeout_s, "Seconds before a silent peer is declared dead (exit 5)")
       ->check(number_in(kPositive))
       ->capture_default_str();
@@ -306,6 +310,12 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   if (!rc.auth_key.empty()) h.opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, false);
   if (h.opt.rt_priority && h.opt.timing != Timing::realtime)
     throw ConfigError("--rt-priority: only with --timing realtime");
+  if (h.opt.spin && h.opt.timing != Timing::lockstep)
+    throw ConfigError("--spin: only with --timing lockstep (realtime is paced by the wall clock)");
+  if (h.opt.spin && svfc::app::usable_cpus() < 2) {
+    throw ConfigError("--spin: needs 2 CPUs, this process may use " + std::to_string(svfc::app::usable_cpus()) +
+                      " (two pollers on one CPU keep each other from answering)");
+  }
   std::filesystem::create_directories(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.

@@ -3,6 +3,7 @@
 
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -36,6 +37,13 @@ FirmwareProcess::FirmwareProcess(std::vector<std::string> args, bool lockstep) :
   }
   if (sv[1] >= 0) ::close(sv[1]);
   sync_ = sv[0];
+  if (sync_ >= 0) {
+    // wait_ack's slice: a blocking recv(2) returns after it, so that the caller can check its peer timeout.
+    const timeval tv{0, static_cast<suseconds_t>(kAckWaitSlice_s * 1e6)};
+    if (::setsockopt(sync_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv) != 0) {
+      throw std::runtime_error(std::string("setsockopt(SO_RCVTIMEO): ") + std::strerror(errno));
+    }
+  }
 }
 
 FirmwareProcess::~FirmwareProcess() {
@@ -55,8 +63,21 @@ void FirmwareProcess::send_tick(const svfc::app::LockstepTick& t) {
   }
 }
 
-bool FirmwareProcess::try_ack(svfc::app::LockstepAck& a, long step) {
-  const ssize_t n = ::recv(sync_, &a, sizeof a, MSG_DONTWAIT);
+bool FirmwareProcess::try_ack(svfc::app::LockstepAck& a, long step) { return read_ack(a, step, MSG_DONTWAIT); }
+
+bool FirmwareProcess::wait_ack(svfc::app::LockstepAck& a, long step, bool spin) {
+  if (spin) {
+    const auto now = [] { return std::chrono::steady_clock::now(); };
+    const auto until = now() + std::chrono::nanoseconds(svfc::app::kLockstepSpin_ns);
+    do {
+      if (read_ack(a, step, MSG_DONTWAIT)) return true;
+    } while (now() < until);
+  }
+  return read_ack(a, step, 0);
+}
+
+bool FirmwareProcess::read_ack(svfc::app::LockstepAck& a, long step, int flags) {
+  const ssize_t n = ::recv(sync_, &a, sizeof a, flags);
   if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return false;
   if (n == static_cast<ssize_t>(sizeof a) && a.magic == svfc::app::kLockstepMagic &&
       a.kind == svfc::app::LockstepKind::ack) {

@@ -29,6 +29,11 @@ class FirmwareProcess {
   /// Non-blocking: true when an acknowledgement was read into `a`. Throws DeadPeerError when the channel
   /// closed (the firmware ended) or the message is malformed.
   bool try_ack(svfc::app::LockstepAck& a, long step);
+  /// Blocking: wait in one recv(2) (the channel's receive timeout, kAckWaitSlice) for an acknowledgement; true
+  /// when one was read into `a`, false when the slice passed without one. With `spin`, first poll for up to
+  /// kLockstepSpin_ns (lockstep.hpp). Throws as try_ack.
+  bool wait_ack(svfc::app::LockstepAck& a, long step, bool spin);
+  static constexpr double kAckWaitSlice_s = 0.1;
   /// Lockstep end: send the end message, close the channel; then reap the process (bounded wait).
   std::string finish();
   [[nodiscard]] bool exited_ok() const { return exit_code_ == 0; }
@@ -39,6 +44,7 @@ class FirmwareProcess {
   [[nodiscard]] const std::string& path() const { return path_; }
 
  private:
+  bool read_ack(svfc::app::LockstepAck& a, long step, int flags);
   void record(int status);
   std::string wait_exit(double timeout_s);
   pid_t pid_ = -1;

@@ -187,6 +187,7 @@ class HilSession {
                                   number_text(opt_.grace_s)};
     if (opt_.timing == Timing::realtime) args.insert(args.end(), {"--report", report_path_});
     if (opt_.timing == Timing::realtime && opt_.rt_priority) args.emplace_back("--rt-priority");
+    if (opt_.timing == Timing::lockstep && opt_.spin) args.emplace_back("--spin");
     if (opt_.can_fd) args.emplace_back("--can-fd");
     if (opt_.auth.enabled) {
       args.insert(args.end(), {"--auth-key", opt_.auth.key_path, "--auth-epoch", opt_.auth.firmware_epoch_path});
@@ -446,22 +447,23 @@ class HilSession {
     }
   }
 
-  /// Drain the bus into `pending_rx_` until the acknowledgement of step k arrives; bounded by the peer timeout.
+  /// Wait for the acknowledgement of step k (bounded by the peer timeout), then drain the bus into
+  /// `pending_rx_`. One blocking recv(2) on the side channel: the firmware sends its frames before the
+  /// acknowledgement, so the simulator wakes once per step, not once per frame; frames the bus delivers later
+  /// are waited for by name (run_lockstep).
   svfc::app::LockstepAck await_ack(FirmwareProcess& fw, long k) {
     const std::uint64_t give_up = mono_ns() + static_cast<std::uint64_t>(opt_.peer_timeout_s * 1e9);
     svfc::app::LockstepAck a;
-    while (true) {
-      for (CanFrame f; bus_.receive(f) == svfc::Status::ok;) {
-        if (!f.error) pending_rx_.push_back(f);
-      }
-      if (fw.try_ack(a, k)) return a;
+    while (!fw.wait_ack(a, k, opt_.spin)) {
       if (mono_ns() > give_up) {
         throw DeadPeerError("the firmware did not answer step " + std::to_string(k) + " within " +
                             number_text(opt_.peer_timeout_s) + " s");
       }
-      pollfd p[2] = {{fw.sync_fd(), POLLIN, 0}, {bus_.fd(), POLLIN, 0}};
-      (void)::poll(p, 2, 100);
     }
+    for (CanFrame f; bus_.receive(f) == svfc::Status::ok;) {
+      if (!f.error) pending_rx_.push_back(f);
+    }
+    return a;
   }
 
   void run_lockstep(FirmwareProcess& fw) {

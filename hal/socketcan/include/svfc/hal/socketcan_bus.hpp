@@ -46,9 +46,14 @@ class SocketCanBus final : public CanBus {
   static constexpr std::size_t kMaxBatch = 16;
   std::size_t send_batch(const CanFrame* frames, std::size_t n, Status* status,
                          std::uint64_t tx_deadline_us = kNoDeadline) noexcept;
+  /// As CanBus::receive. Frames are read ahead: when none is held, one recvmmsg(2) takes up to kMaxBatch
+  /// frames from the kernel and each call hands out one, so draining n waiting frames costs two system calls,
+  /// not n + 1. A frame's timestamp, flags and the overflow count it carries are as a single recvmsg would
+  /// give them, and the counters count a frame when it is handed out. wait_readable() is ok while frames are
+  /// held; a caller that polls fd() itself must first drain receive() to would_block. O(1) per frame, no heap.
   [[nodiscard]] Status receive(CanFrame& out) noexcept override;
   [[nodiscard]] Status set_filters(const CanFilter* filters, std::size_t n) noexcept override;
-  /// poll(2) on the socket. ok; timeout; io_error.
+  /// ok at once while read-ahead frames are held, else poll(2) on the socket. ok; timeout; io_error.
   [[nodiscard]] Status wait_readable(std::uint32_t timeout_us) noexcept override;
   [[nodiscard]] std::uint64_t now_us() const noexcept override;
   [[nodiscard]] BusCounters counters() const noexcept override { return counters_; }
@@ -59,10 +64,30 @@ class SocketCanBus final : public CanBus {
   /// send()'s checks before the kernel: open, well formed, FD allowed, deadline not past (counted).
   Status check_send(const CanFrame& f, std::uint64_t tx_deadline_us) noexcept;
 
+  /// One read-ahead message as recvmmsg left it: the kernel's frame (struct canfd_frame, CANFD_MTU bytes, or
+  /// can_frame in its first CAN_MTU), the length read, and its control messages (SO_TIMESTAMP, SO_RXQ_OVFL).
+  /// Sizes checked against the kernel's structures in the .cpp; kept opaque here so that this header needs
+  /// no Linux header.
+  static constexpr std::size_t kRawFrameBytes = 72;
+  static constexpr std::size_t kRawControlBytes = 64;
+  struct RxSlot {
+    alignas(8) unsigned char frame[kRawFrameBytes];
+    alignas(8) unsigned char control[kRawControlBytes];
+    std::size_t len;
+    std::size_t control_len;
+  };
+  /// Fill the read-ahead slots with one recvmmsg: ok (at least one), or the socket's error (would_block, ...).
+  Status read_ahead() noexcept;
+  /// Hand out one slot as a CanFrame (and count it).
+  Status take(const RxSlot& slot, CanFrame& out) noexcept;
+
   int fd_ = -1;
   int ifindex_ = 0;
   bool fd_frames_ = false;
   std::uint32_t kernel_drops_ = 0;  ///< Last SO_RXQ_OVFL value (cumulative in the kernel).
+  RxSlot rx_[kMaxBatch]{};
+  std::size_t rx_count_ = 0;  ///< Slots filled by the last read_ahead().
+  std::size_t rx_next_ = 0;   ///< The next slot to hand out (== rx_count_: none held).
   BusCounters counters_{};
 };
 

@@ -44,6 +44,8 @@ struct HilOptions {
   /// Realtime: svfc runs with --rt-priority (SCHED_FIFO 50, mlockall); the caller puts svsim itself at nice -20
   /// with enter_realtime_priority() before it starts any thread (the trace writer's).
   bool rt_priority = false;
+  /// Lockstep: both processes poll the side channel before blocking (svfc --spin; lockstep.hpp).
+  bool spin = false;
 };
 
 /// Nice -20 and mlockall for the calling thread and every thread it starts afterwards: the simulator's share of

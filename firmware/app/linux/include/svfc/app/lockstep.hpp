@@ -8,12 +8,17 @@
 //      LockstepAck naming every frame it sent;
 //   3. svsim receives from the bus until it has seen every named frame (same grace), so it can tell its
 //      peer's frames from foreign ones and from losses, and only then advances the plant.
-// Both sides keep draining the bus while they wait, so foreign traffic never overflows a queue. A missing
-// frame costs at most the grace time, never a deadlock. Start: svfc sends a ready acknowledgement
-// (step = kLockstepReady) once its bus socket is open. End: svsim sends LockstepEnd; an end of the channel
-// without it means the peer died (svfc exits 5). The acknowledgement also carries the controller's
-// internals for the trace (telemetry the bus never sees). Plain structs, fixed size, host byte order.
+// svfc drains the bus after each tick, svsim after each acknowledgement (frames that a queue could not hold
+// are counted from SO_RXQ_OVFL, never lost silently). A missing frame costs at most the grace time, never a
+// deadlock. Each side waits for the other's message in one blocking recv(2) (the socket's receive timeout
+// bounds it); with --spin, first by polling for up to kLockstepSpin_ns: no sleep and no wake-up, for when each
+// process has a CPU of its own (refused with fewer than 2; docs/performance.md). Start: svfc sends a ready
+// acknowledgement (step = kLockstepReady) once its bus socket is open. End: svsim sends LockstepEnd; an end of the
+// channel without it means the peer died (svfc exits 5). The acknowledgement also carries the controller's internals
+// for the trace (telemetry the bus never sees). Plain structs, fixed size, host byte order.
 #pragma once
+
+#include <sched.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -26,6 +31,16 @@ inline constexpr std::uint32_t kLockstepMagic = 0x53564643;  // "SVFC"
 /// Step value of the one acknowledgement svfc sends before the first step: its bus socket is open, so
 /// frames sent from now on reach it.
 inline constexpr std::uint32_t kLockstepReady = 0xFFFFFFFFU;
+/// --spin: how long a side polls the channel (recv MSG_DONTWAIT in a loop) before it blocks.
+inline constexpr std::uint64_t kLockstepSpin_ns = 2'000'000;
+/// The CPUs the calling thread may run on (sched_getaffinity); --spin needs 2: a poller that shares its only CPU
+/// with its peer keeps the peer from answering.
+[[nodiscard]] inline int usable_cpus() noexcept {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return 1;
+  return CPU_COUNT(&set);
+}
 inline constexpr std::size_t kMaxTickFrames = 64;  ///< Frames the simulator may put on the bus in one step.
 inline constexpr std::size_t kMaxAckFrames = 16;   ///< Frames the firmware may put on the bus in one step.
 
