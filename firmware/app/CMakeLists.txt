@@ -6,7 +6,7 @@ target_include_directories(svfc_app INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/includ
 target_link_libraries(svfc_app INTERFACE svfc::core svfc::can_protocol svfc::hal_api)
 add_library(svfc::app ALIAS svfc_app)
 
-# The lockstep side channel between svfc and the simulator: a wire contract (one struct), nothing else.
+# The lockstep side channel between svfc and the simulator: its wire contract and wait rules, header only.
 add_library(svfc_lockstep INTERFACE)
 target_include_directories(svfc_lockstep INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
 target_link_libraries(svfc_lockstep INTERFACE svfc::hal_api)
