@@ -21,6 +21,17 @@ FirmwareProcess::FirmwareProcess(std::vector<std::string> args, bool lockstep) :
   if (lockstep && ::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, sv) != 0) {
     throw std::runtime_error(std::string("socketpair: ") + std::strerror(errno));
   }
+  if (sv[0] >= 0) {
+    // wait_ack's slice: a blocking recv(2) returns after it, so that the caller can check its peer timeout.
+    // (Before the fork: a failure leaves no child behind.)
+    const timeval tv{0, static_cast<suseconds_t>(kAckWaitSlice_s * 1e6)};
+    if (::setsockopt(sv[0], SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv) != 0) {
+      const int e = errno;
+      ::close(sv[0]);
+      ::close(sv[1]);
+      throw std::runtime_error(std::string("setsockopt(SO_RCVTIMEO): ") + std::strerror(e));
+    }
+  }
   pid_ = ::fork();
   if (pid_ < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid_ == 0) {
@@ -37,13 +48,6 @@ FirmwareProcess::FirmwareProcess(std::vector<std::string> args, bool lockstep) :
   }
   if (sv[1] >= 0) ::close(sv[1]);
   sync_ = sv[0];
-  if (sync_ >= 0) {
-    // wait_ack's slice: a blocking recv(2) returns after it, so that the caller can check its peer timeout.
-    const timeval tv{0, static_cast<suseconds_t>(kAckWaitSlice_s * 1e6)};
-    if (::setsockopt(sync_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv) != 0) {
-      throw std::runtime_error(std::string("setsockopt(SO_RCVTIMEO): ") + std::strerror(errno));
-    }
-  }
 }
 
 FirmwareProcess::~FirmwareProcess() {
