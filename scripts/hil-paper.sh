@@ -4,18 +4,24 @@
 # a one-table digest:
 #   the paper's scenarios with the paper's controller and ideal actuators (the reproduction), and
 #   pitch-sine and pitch-sine-dist with the flyable profile and the servo model (travel, slew, 20 ms lag),
+#   with ideal sensors and again with the mems sensor suite (sensor.preset=mems, declared to the firmware, and
+#   a 10 ms minimum inter-event time: docs/sensing.md),
 # each with and without the event trigger; paper-4.1 once more on a CAN FD bus (--can-fd), and both with
 # authenticated frames (--auth-key), with the bus loads of all four. Extra arguments go to every svsim hil call.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 svsim=build/host-release/sim_host/svsim
-cases=("paper paper-4.1" "paper paper-4.2-case1" "paper paper-4.2-case2" "flyable pitch-sine" "flyable pitch-sine-dist")
+cases=("paper paper-4.1" "paper paper-4.2-case1" "paper paper-4.2-case2" "flyable pitch-sine" "flyable pitch-sine-dist"
+       "flyable+mems pitch-sine" "flyable+mems pitch-sine-dist")
 for c in "${cases[@]}"; do
   read -r profile scenario <<<"$c"
   model=(); [ "$profile" = flyable ] && model=(--profile flyable --actuator servo)
+  [ "$profile" = flyable+mems ] && model=(--profile flyable --actuator servo --set sensor.preset=mems
+                                          --set trigger.min_interval_s=0.01)
   for mode in trigger no-trigger; do
     dir=out/hil-$scenario; flags=()
     [ "$profile" = flyable ] && dir=out/hil-flyable-$scenario
+    [ "$profile" = flyable+mems ] && dir=out/hil-flyable-mems-$scenario
     if [ "$mode" = no-trigger ]; then dir=$dir-no-trigger; flags=(--no-trigger); fi
     echo "=== $scenario, $profile profile ($mode): svfc and svsim over vcan0, lockstep"
     "$svsim" hil --scenario "$scenario" "${model[@]}" "${flags[@]}" --out-dir "$dir" "$@"
@@ -36,16 +42,18 @@ echo "=== paper-4.1, paper profile, authenticated frames, CAN FD"
 /usr/bin/python3 - <<'PY'
 import json, math
 print("\n=== digest (errors after t = 1 s, deg; traffic from the bus)")
-print("%-24s %-8s %-7s %8s %9s %9s %10s %8s %8s %8s %8s" % ("scenario", "profile", "trigger", "ratio", "act.frm",
+print("%-24s %-12s %-7s %8s %9s %9s %10s %8s %8s %8s %8s" % ("scenario", "profile", "trigger", "ratio", "act.frm",
       "baseline", "reduction", "rms phi", "rms th", "rms psi", "psi gov"))
 for profile, sc, prefix in (("paper", "paper-4.1", ""), ("paper", "paper-4.2-case1", ""), ("paper", "paper-4.2-case2", ""),
-                            ("flyable", "pitch-sine", "flyable-"), ("flyable", "pitch-sine-dist", "flyable-")):
+                            ("flyable", "pitch-sine", "flyable-"), ("flyable", "pitch-sine-dist", "flyable-"),
+                            ("flyable+mems", "pitch-sine", "flyable-mems-"),
+                            ("flyable+mems", "pitch-sine-dist", "flyable-mems-")):
     for suffix, mode in (("", "on"), ("-no-trigger", "off")):
         s = json.load(open("out/hil-%s%s%s/summary.json" % (prefix, sc, suffix)))
         c = s["can"]
         rms = [x * 180 / math.pi for x in s["rms_error_after_1s"]]
         gov = s["rms_error_flyable_after_1s"][2] * 180 / math.pi
-        print("%-24s %-8s %-7s %7.2f%% %9d %9d %9.2f%% %8.4f %8.4f %8.4f %8.4f" % (
+        print("%-24s %-12s %-7s %7.2f%% %9d %9d %9.2f%% %8.4f %8.4f %8.4f %8.4f" % (
             sc, profile, mode, 100 * s["trigger_ratio"], c["actuator_frames"] + c["keepalive_frames"],
             c["periodic_baseline"]["actuator_frames"], c["reduction_percent"]["actuator_frames"], *rms, gov))
 print("\n=== bus load, paper-4.1 with the trigger: classic CAN against CAN FD (the same run, trace identical)")
@@ -63,4 +71,5 @@ for d in ("out/hil-paper-4.1-auth", "out/hil-paper-4.1-can-fd-auth"):
         d.split("/")[-1], a["verified"], a["rejected_total"], s["rms_error_after_1s"] == p["rms_error_after_1s"]))
 print("psi gov: yaw error against the governed (flyable) yaw reference the controller follows (docs/flight.md);")
 print("the paper's controller follows the scenario's reference itself, so there the two columns agree.")
+print("flyable+mems: the mems sensor suite, declared to the firmware, 10 ms minimum inter-event time (docs/sensing.md).")
 PY

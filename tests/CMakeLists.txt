@@ -27,11 +27,12 @@ endfunction()
 
 svfc_test(sim_host_tests LABEL unit
   SOURCES sim_host/plant_test.cpp sim_host/config_test.cpp sim_host/nodes_test.cpp sim_host/wire_bits_test.cpp
-          sim_host/trace_writer_test.cpp
+          sim_host/trace_writer_test.cpp sim_host/sensor_model_test.cpp
   LIBS svsim_runners svsim_config svsim_plant svsim_nodes svsim_output)
 
 svfc_test(firmware_core_tests LABEL unit
   SOURCES firmware/core_test.cpp firmware/kinematics_test.cpp firmware/law_hand_test.cpp firmware/allocation_test.cpp
+          firmware/conditioning_test.cpp
   LIBS svfc::core)
 
 # Replaces malloc/operator new to count them: its own executable. The sanitizers own malloc, so this suite

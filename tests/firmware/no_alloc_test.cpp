@@ -16,9 +16,15 @@ using svfc::test::g_armed;
 
 namespace {
 
-template <typename T> void run_closed_loop_without_allocation() {
+template <typename T> void run_closed_loop_without_allocation(bool conditioned = false) {
   svfc::core::ControllerConfig cfg{};
+  if (conditioned) {  // a declared sensor noise: the measurement conditioning runs in every step
+    cfg.sensing.rate_noise_rad_s = {2e-3, 2e-3, 2e-3};
+    cfg.sensing.attitude_noise_rad = {1.7e-4, 1.7e-4, 1.7e-4};
+    cfg.sensing.velocity_noise_m_s = 1e-2;
+  }
   svfc::core::Controller<T> ctl(cfg);
+  ASSERT_EQ(ctl.conditioner().active(), conditioned);
   const svfc::core::SinusoidReference<T> ref(svfc::core::kPaperReference);
   svsim::PlantConfig pc{};
   const svsim::Plant plant(pc);
@@ -57,5 +63,7 @@ template <typename T> void run_closed_loop_without_allocation() {
 
 TEST(NoAllocation, TenThousandClosedLoopStepsDouble) { run_closed_loop_without_allocation<double>(); }
 TEST(NoAllocation, TenThousandClosedLoopStepsFloat) { run_closed_loop_without_allocation<float>(); }
+TEST(NoAllocation, TenThousandConditionedClosedLoopStepsDouble) { run_closed_loop_without_allocation<double>(true); }
+TEST(NoAllocation, TenThousandConditionedClosedLoopStepsFloat) { run_closed_loop_without_allocation<float>(true); }
 
 }  // namespace

@@ -64,6 +64,10 @@ TEST(SvfcCli, IncompleteOrOutOfRangeOptionsExit2) {
       {"--keepalive-ms -1", "--keepalive-ms"},
       {"--mode realtime --spin", "--spin: only in --mode lockstep"},
       {"--no-such-option", "--no-such-option"},
+      // The bus cannot carry a first-order hold's slope: refused before anything runs.
+      {"--mode realtime --set allocation.mode=constrained --set trigger.space=effect --set trigger.hold=first",
+       "key 'trigger.hold': first needs a slope"},
+      {"--mode realtime --set trigger.min_interval_s=11", "trigger.min_interval_s"},
   };
   for (const auto& [args, message] : kCases) {
     const ProcessResult r = run_svfc(args);

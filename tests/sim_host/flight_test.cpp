@@ -113,6 +113,30 @@ INSTANTIATE_TEST_SUITE_P(AllScenarios, FlyableScenario,
                            return n;
                          });
 
+TEST_P(FlyableScenario, UnderTheMemsSensorTheTriggerSavesTheBusAndKeepsItsMinimumInterval) {
+  // docs/sensing.md: the industrial MEMS suite, declared to the firmware (conditioning and the noise-floor rule
+  // of the profile), with a 10 ms minimum inter-event time. Measured there: 4.9-7.0 % of the steps are events
+  // and roll/pitch RMS 0.003-0.023 deg; uninformed (sensor.declare off, no minimum interval), 37-85 %.
+  const Scenario& sc = find_scenario(GetParam());
+  const Settings mems{{"sensor.preset", "mems"}, {"trigger.min_interval_s", "0.01"}};
+  const SimConfig cfg = flyable(sc, mems);
+  expect_inside_limits(cfg, sc, ClosedLoopOptions{});
+  long k = 0, last = -1, min_gap = 1 << 30;
+  const RunSummary s = run_closed_loop(cfg, sc, {}, [&](const StepRecord& r) {
+    if (r.event) {
+      if (last >= 0) min_gap = std::min(min_gap, k - last);
+      last = k;
+    }
+    ++k;
+  });
+  EXPECT_EQ(min_gap, 10) << "the minimum inter-event time is 10 periods, and the trigger uses it";
+  EXPECT_LT(s.trigger_ratio, 0.08);  // the 10 ms minimum alone allows 10 %
+  EXPECT_LT(s.rms_error_flyable_after_1s.head<2>().maxCoeff(), 0.03 * M_PI / 180.0);
+  const Settings uninformed{{"sensor.preset", "mems"}, {"sensor.declare", "off"}};
+  const RunSummary u = run_closed_loop(flyable(sc, uninformed), sc, {});
+  EXPECT_GT(u.trigger_ratio, 0.3);
+}
+
 TEST(Flight, ThePapersGainsWithLimitsConfiguredStillNeverCommandOutsideThem) {
   // The paper's law demands hundreds of degrees with the servo (issue 13); with limits.* set the firmware
   // clamps every command, even while the loop is lost (it diverges: the steps before are checked).

@@ -95,6 +95,28 @@ TEST(Hil, LockstepMatchesTheInProcessRunExactly) {
   EXPECT_TRUE(std::regex_search(log, std::regex(R"(\(\d{10}\.\d{6}\) vcan0 110#[0-9A-F]{16}\n)")));
 }
 
+TEST(Hil, LockstepWithARealSensorMatchesTheInProcessRunExactly) {
+  REQUIRE_VCAN();
+  // The mems sensor suite (noise, bias walk, INS error, quantisation, latency, jitter) on the simulator's
+  // side, its declaration (sensing.*) and the minimum inter-event time on svfc's: the same trace as in-process.
+  const std::string h = dir("mems_lockstep"), c = dir("mems_codec");
+  const std::vector<std::string> common{"--scenario", "pitch-sine", "--profile", "flyable", "--actuator", "servo",
+                                        "--duration", "1", "--set", "sensor.preset=mems", "--set",
+                                        "trigger.min_interval_s=0.01", "--quiet"};
+  std::vector<std::string> hil{"svsim", "hil", "--firmware", kFirmware, "--no-candump", "--out-dir", h};
+  std::vector<std::string> run{"svsim", "run", "--codec", "--out-dir", c};
+  hil.insert(hil.end(), common.begin(), common.end());
+  run.insert(run.end(), common.begin(), common.end());
+  ASSERT_EQ(cli(hil), 0);
+  ASSERT_EQ(cli(run), 0);
+  const std::string th = slurp(h + "/trace.csv"), tc = slurp(c + "/trace.csv");
+  ASSERT_GT(th.size(), 1000u);
+  EXPECT_TRUE(th == tc) << "the lockstep trace over vcan differs from the in-process codec run";
+  const nlohmann::json sh = load(h + "/summary.json"), sc = load(c + "/summary.json");
+  for (const char* k : {"events", "steps", "trigger_ratio", "inter_event_s"}) EXPECT_EQ(sh[k], sc[k]) << k;
+  EXPECT_GE(sh["inter_event_s"]["min"].get<double>(), 0.01 - 1e-9);
+}
+
 TEST(Hil, SpinningLockstepIsTheBlockingRunExactly) {
   // --spin changes only how each side waits for the other's side-channel message (polling before blocking):
   // every trace and every count must be those of the blocking run, also with frames lost on the bus. It needs
@@ -355,18 +377,19 @@ TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {
 
 TEST(Hil, RealtimeRunsAndReportsJitter) {
   REQUIRE_VCAN();
-  // From the scenario's own initial condition (roll 0.1 rad off the reference) with the flyable profile and
-  // the servo model, on wall clocks, svfc at SCHED_FIFO and svsim at nice -20 as on a realtime bench (--rt-priority):
+  // From the scenario's own initial condition (roll 0.1 rad off the reference) with the flyable profile, the
+  // servo model and the mems sensor suite (docs/sensing.md), on wall clocks, svfc at SCHED_FIFO and svsim at
+  // nice -20 as on a realtime bench (--rt-priority):
   // the firmware paced by the samples (docs/model.md 5.6), the machinery reported (jitter, watchdog steps),
-  // and the vehicle tracks. The bound: lockstep tracks this case to about 0.0007 deg RMS per axis, realtime
-  // runs in the VM were measured at 0.0005-0.07 deg with a CPU hog beside them (docs/reliability.md 4); a
+  // and the vehicle tracks. The bound: lockstep tracks this case to about 0.01 deg RMS per axis, realtime
+  // runs in the VM (ideal sensors) were measured at 0.0005-0.07 deg with a CPU hog beside them (docs/reliability.md 4); a
   // clock offset of 50 ms between the reference and the samples (the defect before the pacer: 0.6 deg) gives
   // 0.1 rad x 1 rad/s x 0.05 s / sqrt(2) = 0.2 deg on pitch, and a lost vehicle tens of degrees.
   const std::string d = dir("realtime");
   ASSERT_EQ(
       cli({"svsim",      "hil",   "--timing",   "realtime",      "--scenario", "pitch-sine", "--profile",  "flyable",
            "--actuator", "servo", "--dynamics", "attitude-only", "--duration", "2",          "--firmware", kFirmware,
-           "--out-dir",  d,       "--quiet",    "--rt-priority"}),
+           "--out-dir",  d,       "--quiet",    "--rt-priority", "--set",     "sensor.preset=mems"}),
       0);
   const nlohmann::json s = load(d + "/summary.json");
   EXPECT_GT(s["events"].get<int>(), 5);

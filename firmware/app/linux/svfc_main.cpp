@@ -515,6 +515,11 @@ static int svfc_main(int argc, char** argv) {
     std::cerr << "svfc: configuration error: " << err->message() << '\n';
     return kExitUsage;
   }
+  if (cfg.controller.command_hold == svfc::core::CommandHold::first) {
+    std::cerr << "svfc: configuration error: key 'trigger.hold': first needs a slope in the actuator command "
+                 "frame, which ACT_CMD does not carry (svsim run without --codec only)\n";
+    return kExitUsage;
+  }
   if (o.spin && o.mode != "lockstep") {
     std::cerr << "svfc: --spin: only in --mode lockstep (realtime steps are paced by the samples)\n";
     return kExitUsage;

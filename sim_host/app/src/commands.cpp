@@ -242,7 +242,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
 struct HilCommand {
   HilOptions opt;
   std::string timing = "lockstep";
-  double actuator_timeout_ms = 150.0;
+  std::optional<double> actuator_timeout_ms;
   std::optional<double> keepalive_ms, status_ms;
   std::vector<std::string> faults;
   bool no_candump = false;
@@ -261,9 +261,9 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
       ->check(number_in(kPositive));
   app.add_option("--status-ms", h.status_ms, "Firmware: status frame period (= --set node.status_ms=)")
       ->check(number_in(kPositive));
-  app.add_option("--actuator-timeout-ms", h.actuator_timeout_ms, "Actuator nodes go neutral after this silence")
-      ->check(number_in(kPositive))
-      ->capture_default_str();
+  app.add_option("--actuator-timeout-ms", h.actuator_timeout_ms,
+                 "Actuator nodes go neutral after this silence (default: three keepalive periods, 150 ms at 50)")
+      ->check(number_in(kPositive));
   app.add_option("--inject-every", h.opt.inject_every_steps,
                  "Put one malformed frame on the bus every N steps (0: none)")
       ->check(CLI::NonNegativeNumber);
@@ -305,7 +305,10 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
     throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
   }
   h.opt.scalar = rc.scalar;
-  h.opt.actuator_nodes.timeout_s = h.actuator_timeout_ms * 1e-3;
+  if (h.actuator_timeout_ms) {
+    h.opt.actuator_nodes.timeout_s = *h.actuator_timeout_ms * 1e-3;
+    h.opt.actuator_nodes.timeout_keepalives = 0.0;
+  }
   for (const std::string& f : h.faults) h.opt.faults.push_back(parse_fault(f));
   if (!rc.auth_key.empty()) h.opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, false);
   if (h.opt.rt_priority && h.opt.timing != Timing::realtime)

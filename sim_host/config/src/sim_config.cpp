@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "svsim/config/sim_config.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <type_traits>
 
 namespace svsim {
 namespace {
@@ -126,6 +129,72 @@ cfgk::Registry<SimConfig> build_registry() {
   sensor2("noise_velocity_m_s", "body-velocity (v, w) noise, standard deviation", &SensorConfig::noise_velocity_m_s,
           cfgk::non_negative());
   sensor2("bias_velocity_m_s", "body-velocity (v, w) bias", &SensorConfig::bias_velocity_m_s, cfgk::any_finite());
+  // The sensor suite in the IMU noise model's terms: a preset, and any of its values overridden by key.
+  r.add(cfgk::choice_key<SimConfig, SensorPreset>(
+      "sensor.preset", "the sensor suite: ideal (exact), tactical (FOG IMU + aided INS), mems (docs/sensing.md)",
+      [](SimConfig & c) -> auto& { return c.sensor.preset; },
+      {{"ideal", SensorPreset::ideal}, {"tactical", SensorPreset::tactical}, {"mems", SensorPreset::mems}}));
+  const auto model_array = [&r](const char* name, const char* help, auto field, cfgk::Range range) {
+    using Array = std::remove_reference_t<decltype(SensorModel{}.*field)>;
+    constexpr std::size_t n = std::tuple_size_v<Array>;
+    r.add({std::string("sensor.") + name, std::string(help) + " (default: the preset's)",
+           [field, range](SimConfig& c, std::string_view v) {
+             double x[n];
+             std::string why = cfgk::parse_numbers(v, range, n, true, x);
+             if (why.empty()) {
+               for (std::size_t i = 0; i < n; ++i) (c.sensor.overrides.*field)[i] = x[i];
+             }
+             return why;
+           },
+           [field](const SimConfig& c) {
+             const SensorModel m = c.sensor.model();
+             std::string out;
+             for (std::size_t i = 0; i < n; ++i) {
+               if (i != 0) out += ',';
+               out += format_number((m.*field)[i]);
+             }
+             return out;
+           }});
+  };
+  const auto model_number = [&r](const char* name, const char* help, double SensorModel::*field, cfgk::Range range) {
+    r.add({std::string("sensor.") + name, std::string(help) + " (default: the preset's)",
+           [field, range](SimConfig& c, std::string_view v) {
+             double x = 0.0;
+             std::string why = cfgk::parse_number(v, range, x);
+             if (why.empty()) c.sensor.overrides.*field = x;
+             return why;
+           },
+           [field](const SimConfig& c) { return format_number(c.sensor.model().*field); }});
+  };
+  model_array("gyro.noise_density_rad_s_rthz", "gyro white rate noise density (angle random walk), rad/s/sqrt(Hz)",
+              &SensorModel::gyro_noise_density_rad_s_rthz, cfgk::non_negative());
+  model_array("gyro.bias_random_walk_rad_s2_rthz", "gyro bias random walk (rate random walk), rad/s^2/sqrt(Hz)",
+              &SensorModel::gyro_bias_random_walk_rad_s2_rthz, cfgk::non_negative());
+  model_array("gyro.turn_on_bias_rad_s", "gyro turn-on bias, 1 sigma, drawn once per run",
+              &SensorModel::gyro_turn_on_bias_rad_s, cfgk::non_negative());
+  model_array("ins.attitude_gm_sigma_rad", "INS attitude error: Gauss-Markov standard deviation",
+              &SensorModel::ins_attitude_gm_sigma_rad, cfgk::non_negative());
+  model_number("ins.attitude_gm_tau_s", "INS attitude error: Gauss-Markov correlation time (0: white)",
+               &SensorModel::ins_attitude_gm_tau_s, cfgk::non_negative());
+  model_array("ins.attitude_white_rad", "INS attitude white noise, 1 sigma per sample",
+              &SensorModel::ins_attitude_white_rad, cfgk::non_negative());
+  model_array("dvl.noise_m_s", "DVL body-velocity (v, w) white noise, 1 sigma per sample", &SensorModel::dvl_noise_m_s,
+              cfgk::non_negative());
+  model_array("dvl.turn_on_bias_m_s", "DVL velocity bias, 1 sigma, drawn once per run",
+              &SensorModel::dvl_turn_on_bias_m_s, cfgk::non_negative());
+  model_number("lsb_attitude_rad", "sensor output quantisation of the Euler angles (0: none)",
+               &SensorModel::lsb_attitude_rad, cfgk::non_negative());
+  model_number("lsb_rate_rad_s", "sensor output quantisation of the body rates (0: none)",
+               &SensorModel::lsb_rate_rad_s, cfgk::non_negative());
+  model_number("lsb_velocity_m_s", "sensor output quantisation of v and w (0: none)", &SensorModel::lsb_velocity_m_s,
+               cfgk::non_negative());
+  model_number("latency_s", "sensor latency, whole and fractional samples (at most 60 periods)",
+               &SensorModel::latency_s, {0.0, 0.06, true, true});
+  model_number("jitter_s", "sampling-instant jitter, uniform in +-jitter_s", &SensorModel::jitter_s,
+               {0.0, 0.01, true, true});
+  r.add(cfgk::flag_key<SimConfig>(
+      "sensor.declare", "tell the firmware the sensor model's white noise (its sensing.* keys, where all are 0)",
+      [](SimConfig & c) -> auto& { return c.sensor_declare; }));
   r.add({"sensor.seed", "seed of the sensor noise (a campaign sets it per run)",
          [](SimConfig& c, std::string_view v) {
            double x = 0.0;
@@ -165,12 +234,19 @@ svfc::model::VehicleParams plant_vehicle(const SimConfig& c) {
 
 }  // namespace
 
+/// A firmware sensing noise set by key is the firmware's own declaration from then on (finalize()).
+void note_own_sensing(SimConfig& cfg, std::string_view key) {
+  if (key.substr(0, 8) == "sensing." && key.find("_noise_") != std::string_view::npos) cfg.sensing_from_sensor = false;
+}
+
 void apply_setting(SimConfig& cfg, std::string_view key, std::string_view value) {
   if (std::optional<cfgk::Error> e = registry().apply(cfg, key, value, kUnknown)) raise(*e);
+  note_own_sensing(cfg, cfgk::Registry<int>::trim(key));
 }
 
 void apply_assignment(SimConfig& cfg, std::string_view assignment) {
   if (std::optional<cfgk::Error> e = registry().apply_assignment(cfg, assignment, kUnknown)) raise(*e);
+  note_own_sensing(cfg, cfgk::Registry<int>::trim(assignment.substr(0, assignment.find('='))));
 }
 
 void apply_file(SimConfig& cfg, const std::string& path) {
@@ -190,6 +266,20 @@ void finalize(SimConfig& cfg) {
     }
   }
   const double dt = cfg.firmware.controller.dt_s;
+  cfg.sensor.sample_period_s = dt;
+  // The firmware is told the sensor's datasheet noise unless its own sensing.* keys say otherwise.
+  svfc::core::SensingConfig& fs = cfg.firmware.controller.sensing;
+  const auto positive = [](double x) { return x > 0.0; };
+  const bool own = !cfg.sensing_from_sensor &&
+                   (fs.velocity_noise_m_s > 0.0 || std::any_of(fs.rate_noise_rad_s.begin(), fs.rate_noise_rad_s.end(), positive) ||
+                    std::any_of(fs.attitude_noise_rad.begin(), fs.attitude_noise_rad.end(), positive));
+  if (!own) {
+    const DeclaredNoise d = cfg.sensor_declare ? declared_noise(cfg.sensor) : DeclaredNoise{};
+    fs.rate_noise_rad_s = d.rate_rad_s;
+    fs.attitude_noise_rad = d.attitude_rad;
+    fs.velocity_noise_m_s = d.velocity_m_s;
+    cfg.sensing_from_sensor = cfg.sensor_declare;
+  }
   if (cfg.plant.substep_s > dt) throw ConfigError("key 'plant.dt_s': must not exceed controller.dt_s");
   const double ratio = dt / cfg.plant.substep_s;
   if (ratio > 1e6) {

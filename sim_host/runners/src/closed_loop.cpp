@@ -48,6 +48,17 @@ template <typename T> void copy_controller_fields(const svfc::core::StepResult<T
   rec.flyable_reference_rad = r.x1r_rad.template cast<double>();
 }
 
+/// What the command trigger used (command_trigger.hpp): the effect thresholds in force after the noise-floor
+/// rule and the minimum inter-event time, in summary.json's "trigger".
+template <typename T>
+void record_trigger(const svfc::core::Controller<T>& c, const SimConfig& cfg, RunSummary& s) {
+  const svfc::core::ControllerConfig& cc = cfg.firmware.controller;
+  if (cc.trigger_space == svfc::core::TriggerSpace::tau) return;
+  s.extra["trigger"] = {{"effect_thresholds_in_force", c.command_trigger().effect_thresholds()},
+                        {"effect_threshold_units", {"rad/s^2", "rad/s^2", "rad/s^2", "m/s^2"}},
+                        {"min_interval_s", static_cast<double>(c.command_trigger().min_interval_periods()) * cc.dt_s}};
+}
+
 /// The firmware core on the exact plant state, no bus.
 template <typename T>
 RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions& opt, const StepSink& sink) {
@@ -70,6 +81,7 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
   const bool noisy = cfg.sensor.noisy();
   const bool use_feedback = loop.feedback_steps() > 0 && cfg.firmware.node.actuator_feedback;
   Vec5 u_cmd = Vec5::Zero();
+  const bool first_hold = cfg.firmware.controller.command_hold == svfc::core::CommandHold::first;
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
     svfc::core::Measurement<T> m = measure<T>(loop.state());
@@ -86,7 +98,8 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
     }
     const svfc::core::StepResult<T>& r = controller.step(m, reference.at(t));
     if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
-    if (r.send) u_cmd = r.u_rad.template cast<double>();
+    // The actuators' command: the one sent, or (first-order hold) its extrapolation, which u_rad carries.
+    if (r.send || first_hold) u_cmd = r.u_rad.template cast<double>();
     StepRecord rec = loop.record(t, true_reference.at(t).x1d_rad);
     copy_controller_fields(r, rec);
     rec.u_cmd_rad = u_cmd;
@@ -95,7 +108,9 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
     if (sink) sink(rec);
     loop.advance(t, u_cmd);
   }
-  return summary.finish();
+  RunSummary s = summary.finish();
+  record_trigger(controller, cfg, s);
+  return s;
 }
 
 /// The firmware application (ControlNode) over an in-process bus with the simulator's sensor and actuator
@@ -129,7 +144,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   svfc::core::ReferenceGenerator<double> true_reference(cfg.firmware.reference);
   true_reference.set_table(cfg.firmware.table_rows.data(), cfg.firmware.table_rows.size());
   SensorNode sensor(cfg.sensor);
-  ActuatorNodes nodes(with_travel_limits(opt.actuator_nodes, cfg.firmware.controller.limits.travel_rad),
+  ActuatorNodes nodes(for_firmware(opt.actuator_nodes, cfg.firmware.node.keepalive_ms, cfg.firmware.controller.limits.travel_rad),
                       cfg.actuators.neutral_rad);
   SummaryBuilder summary(sc.name, loop.dt());
   summary.set_travel(loop.travel_rad());
@@ -223,6 +238,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
     loop.advance(t, nodes.command_rad());
   }
   RunSummary s = summary.finish();
+  record_trigger(node.controller(), cfg, s);
   const double duration = static_cast<double>(loop.steps()) * loop.dt();
   s.extra["can"] = meter.json(duration, opt.bitrate_bit_s, opt.data_bitrate_bit_s);
   s.extra["can"]["mode"] = "in-process bus (svsim run --codec)";
@@ -253,9 +269,18 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
 
 }  // namespace
 
+void check_bus_carries(const SimConfig& cfg) {
+  if (cfg.firmware.controller.command_hold == svfc::core::CommandHold::first) {
+    throw ConfigError(
+        "key 'trigger.hold': first needs a slope in the actuator command frame, which ACT_CMD does not carry "
+        "(svsim run without --codec only)");
+  }
+}
+
 RunSummary run_closed_loop(const SimConfig& cfg, const Scenario& scenario, const ClosedLoopOptions& opt,
                            const StepSink& sink) {
   if (opt.codec) {
+    check_bus_carries(cfg);
     return opt.scalar == Scalar::single ? run_virtual_bus<float>(cfg, scenario, opt, sink)
                                         : run_virtual_bus<double>(cfg, scenario, opt, sink);
   }

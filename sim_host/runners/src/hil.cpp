@@ -151,7 +151,7 @@ class HilSession {
         opt_(opt),
         sink_(sink),
         loop_(cfg, sc, opt.duration_s),
-        nodes_(with_travel_limits(opt.actuator_nodes, cfg.firmware.controller.limits.travel_rad),
+        nodes_(for_firmware(opt.actuator_nodes, cfg.firmware.node.keepalive_ms, cfg.firmware.controller.limits.travel_rad),
                cfg.actuators.neutral_rad),
         sensor_(cfg.sensor),
         faults_(opt.faults, opt.fault_seed, loop_.dt()),
@@ -733,6 +733,7 @@ bool enter_realtime_priority() {
 }
 
 RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& opt, const StepSink& sink) {
+  check_bus_carries(cfg);
   HilSession session(cfg, sc, opt, sink);
   return session.run();
 }

@@ -395,6 +395,37 @@ Registry<C> build_firmware_registry() {
                         SVFC_REF(controller.g_effect), non_negative()));
   r.add(array_key<C, 5>("trigger.g_actuator_rad", "actuator-space thresholds per actuator, rad",
                         SVFC_REF(controller.g_actuator_rad), non_negative()));
+  r.add(number_key<C>("trigger.min_interval_s",
+                      "command trigger: no event within this long of the last (whole periods, rounded up; 0: none)",
+                      SVFC_REF(controller.min_interval_s), {0.0, 10.0, true, true}));
+  r.add(number_key<C>("trigger.residual_fraction",
+                      "effect-space events refresh only the actuators needed to bring the rest within this fraction "
+                      "of the thresholds (0: all five)",
+                      SVFC_REF(controller.residual_fraction), {0.0, 1.0, true, true}));
+  r.add(choice_key<C, CommandHold>("trigger.hold",
+                                    "between events the actuators hold the command (zero) or extrapolate its slope "
+                                    "(first: in-process only)",
+                                    SVFC_REF(controller.command_hold),
+                                    {{"zero", CommandHold::zero}, {"first", CommandHold::first}}));
+  r.add(number_key<C>("trigger.slope_filter_s", "first-order hold: time constant of the command-slope estimate",
+                      SVFC_REF(controller.slope_filter_s), non_negative()));
+  // What the firmware knows of its sensors: the measurement conditioning and the trigger's noise floor.
+  r.add(array_key<C, 3>("sensing.attitude_noise_rad",
+                        "declared attitude noise, 1 sigma per sample (0: exact; conditioning on when any is > 0)",
+                        SVFC_REF(controller.sensing.attitude_noise_rad), non_negative()));
+  r.add(array_key<C, 3>("sensing.rate_noise_rad_s", "declared body-rate noise, 1 sigma per sample",
+                        SVFC_REF(controller.sensing.rate_noise_rad_s), non_negative()));
+  r.add(number_key<C>("sensing.velocity_noise_m_s", "declared body-velocity (v, w) noise, 1 sigma per sample",
+                      SVFC_REF(controller.sensing.velocity_noise_m_s), non_negative()));
+  r.add(array_key<C, 3>("sensing.model_accel_error_rad_s2",
+                        "conditioning: body angular acceleration the model may miss, 1 sigma per period",
+                        SVFC_REF(controller.sensing.model_accel_error_rad_s2), positive()));
+  r.add(number_key<C>("sensing.model_velocity_error_m_s2",
+                      "conditioning: body acceleration (v, w) the filter allows, 1 sigma per period",
+                      SVFC_REF(controller.sensing.model_velocity_error_m_s2), positive()));
+  r.add(number_key<C>("sensing.trigger_sigmas",
+                      "effect thresholds at least this many sigma of the conditioned noise's command effect (0: off)",
+                      SVFC_REF(controller.sensing.trigger_sigmas), {0.0, 100.0, true, true}));
   r.add(choice_key<C, ObserverInput>("observer.input", "observer's input: eta (paper) or applied (servo model)",
                                      SVFC_REF(controller.observer_input),
                                      {{"eta", ObserverInput::eta}, {"applied", ObserverInput::applied}}));

@@ -270,6 +270,7 @@ template <typename T> class ControlNode {
   /// rx_rejected includes; the counts must outlive the node. Null: the node's own only.
   void set_extra_rejects(const RejectCounts* extra) noexcept { extra_rejects_ = extra; }
   [[nodiscard]] const core::StepResult<T>& last_result() const noexcept { return controller_.last(); }
+  [[nodiscard]] const core::Controller<T>& controller() const noexcept { return controller_; }
   /// The sample sequence number of the last complete sample (SENS_ATTITUDE.SampleSeq, modulo 256).
   [[nodiscard]] std::uint16_t last_sample_seq() const noexcept { return sample_seq_; }
   [[nodiscard]] Mode mode() const noexcept { return mode_; }

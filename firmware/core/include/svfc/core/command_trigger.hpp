@@ -6,23 +6,131 @@
 //             |Delta_i| > a_et |(E u_sent)_i| + g_effect_i (rad/s^2 for roll, pitch, yaw; m/s^2 for heave),
 //             so a small cavitator change, which moves pitch a lot, is weighed by what it does;
 //   actuator  an event when any actuator has |u_i - u_sent_i| > a_et |u_sent_i| + g_actuator_i (rad).
-// The first update is always an event; disabled, every update is. Allocation-free, O(1).
+// The first update is always an event; disabled, every update is.
+// Two regularisations against measurement noise (docs/model.md 4.12):
+//   time    no event within min_interval_s of the last one (trigger.min_interval_s, whole periods, rounded up):
+//           the minimum inter-event time holds by construction, whatever the noise;
+//   space   with sensing.trigger_sigmas = kappa > 0, each effect threshold is at least kappa x the standard
+//           deviation of the command effect that the conditioned sensor noise produces (noise_floor()).
+// What an event refreshes (effect space): with trigger.residual_fraction = rho > 0, only the actuators whose
+// change is needed: taken in decreasing order of their own effect change (max over the axes of |E_ij du_j|
+// over that axis' threshold) until what the others' changes would still do is within rho x the threshold on
+// every axis; the others keep the command they hold (no frame goes to them). rho = 0 refreshes all five.
+// Allocation-free, O(1) (at most five passes over the 4 x 5 effect).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
 
+#include "svfc/core/conditioning.hpp"
 #include "svfc/core/control_allocation.hpp"
 #include "svfc/core/controller_config.hpp"
 #include "svfc/core/math.hpp"
 
 namespace svfc::core {
 
+/// The standard deviation of the command effect (roll, pitch, yaw rad/s^2, heave m/s^2) that the noise left on
+/// the conditioned measurements produces, through the law linearised at zero error and the lag compensation:
+///   d tau_i / d e2_i = G (P_i + chi2_i + chi3_i / boundary_layer + chi1^2 / varsigma)   (N, S and the reaching
+///   d tau_i / d e1_i = G P_i (chi2_i + chi3_i / boundary_layer + chi1^2 / varsigma)     law; G = 1 + a_et with
+///   sigma_i = lead sqrt((d tau_i / d e2_i sigma_rate_i)^2 + (d tau_i / d e1_i sigma_att_i)^2)   event_gain)
+///   sigma_heave = lead k_w sigma_w (the heave law's gain on w), lead = max lag / lag_target (1 without lag
+///   compensation). The sign switching term has no finite slope: it counts as boundary_layer's. The
+///   observer's response to the noise is left out (the rule's kappa covers it: docs/model.md 4.12). O(1).
+[[nodiscard]] inline std::array<double, 4> noise_floor(const ControllerConfig& c, const ConditioningGains& g) noexcept {
+  const double gain = c.event_gain ? 1.0 + c.a_et : 1.0;
+  const double chi1 = c.effective_chi1();
+  double lead = 1.0;
+  for (double lag : c.limits.lag_s) {
+    if (c.lag_target_s > 0.0 && c.lag_target_s < lag) lead = std::max(lead, lag / c.lag_target_s);
+  }
+  std::array<double, 4> out{};
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    const double reach = c.chi2[i] + c.chi3[i] / c.boundary_layer + chi1 * chi1 / c.varsigma;
+    const double de2 = gain * (c.p[i] + reach), de1 = gain * c.p[i] * reach;
+    const double a = de2 * g.rate_sigma[i], b = de1 * g.attitude_sigma[i];
+    out[i] = lead * std::sqrt(a * a + b * b);
+  }
+  out[3] = c.heave.enabled ? lead * c.heave.k_w * g.velocity_sigma : 0.0;
+  return out;
+}
+
+/// Whole periods of the minimum inter-event time (min_interval_s / dt_s rounded up).
+[[nodiscard]] inline std::uint32_t min_interval_periods(const ControllerConfig& c) noexcept {
+  return static_cast<std::uint32_t>(std::ceil(c.min_interval_s / c.dt_s - 1e-9));
+}
+
+/// The first-order hold's side in the firmware (trigger.hold = first): the command's slope, estimated through
+/// a first-order filter of its change per period (time constant trigger.slope_filter_s), sent with each
+/// command (within the slew limit), and the command the actuators then have: u_k + slope_k t, within travel.
+/// O(5) per call, no allocation.
+template <typename T> class FirstOrderHold {
+ public:
+  explicit FirstOrderHold(const ControllerConfig& c) noexcept
+      : active_(c.command_hold == CommandHold::first),
+        gain_(T(c.slope_filter_s > 0.0 ? 1.0 - std::exp(-c.dt_s / c.slope_filter_s) : 1.0)) {}
+  [[nodiscard]] bool active() const noexcept { return active_; }
+  /// This period's command (before the trigger): the slope estimate follows its change.
+  void observe(const Vec5<T>& u, T dt) noexcept {
+    if (primed_) slope_ += gain_ * ((u - last_) / dt - slope_);
+    last_ = u;
+    primed_ = true;
+  }
+  /// A command was sent: it and the slope estimate (within slew_step / dt) are what the actuators extrapolate.
+  void sent(const Vec5<T>& u, const Vec5<T>& slew_step, T dt) noexcept {
+    u_ = u;
+    for (Eigen::Index i = 0; i < 5; ++i) sent_slope_(i) = std::clamp(slope_(i), -slew_step(i) / dt, slew_step(i) / dt);
+  }
+  /// The command in force t seconds after the last send.
+  void in_force(T t, const Vec5<T>& travel, Vec5<T>& out) const noexcept {
+    for (Eigen::Index i = 0; i < 5; ++i) out(i) = std::clamp(u_(i) + sent_slope_(i) * t, -travel(i), travel(i));
+  }
+  void reset() noexcept {
+    primed_ = false;
+    slope_.setZero();
+    sent_slope_.setZero();
+  }
+
+ private:
+  bool active_;
+  T gain_;
+  bool primed_ = false;
+  Vec5<T> slope_ = Vec5<T>::Zero(), last_ = Vec5<T>::Zero(), u_ = Vec5<T>::Zero(), sent_slope_ = Vec5<T>::Zero();
+};
+
+/// What a constrained-flash build has in its place: never active.
+template <typename T> class NoHold {
+ public:
+  explicit NoHold(const ControllerConfig& /*c*/) noexcept {}
+  [[nodiscard]] static constexpr bool active() noexcept { return false; }
+  void observe(const Vec5<T>& /*u*/, T /*dt*/) noexcept {}
+  void sent(const Vec5<T>& /*u*/, const Vec5<T>& /*slew_step*/, T /*dt*/) noexcept {}
+  void in_force(T /*t*/, const Vec5<T>& /*travel*/, Vec5<T>& /*out*/) const noexcept {}
+  void reset() noexcept {}
+};
+
+/// The hold of this build.
+template <typename T> using Hold = std::conditional_t<kConstrainedFlash, NoHold<T>, FirstOrderHold<T>>;
+
 template <typename T> class CommandTrigger {
  public:
   CommandTrigger(const ControllerConfig& c, const Eigen::Matrix<double, 4, 5>& effectiveness) noexcept
-      : space_(c.trigger_space), enabled_(c.trigger_enabled), a_(T(c.a_et)), e_(effectiveness.cast<T>()) {
-    for (std::size_t i = 0; i < 4; ++i) g_effect_(static_cast<Eigen::Index>(i)) = T(c.g_effect[i]);
+      : space_(c.trigger_space),
+        enabled_(c.trigger_enabled),
+        a_(T(c.a_et)),
+        e_(effectiveness.cast<T>()),
+        min_periods_(core::min_interval_periods(c)),
+        residual_(T(c.residual_fraction)) {
+    threshold_ = c.g_effect;
+    if constexpr (!kConstrainedFlash) {
+      const std::array<double, 4> floor = noise_floor(c, conditioning_gains(c.sensing, c.dt_s));
+      for (std::size_t i = 0; i < 4; ++i) threshold_[i] = std::max(c.g_effect[i], c.sensing.trigger_sigmas * floor[i]);
+    }
+    for (std::size_t i = 0; i < 4; ++i) g_effect_(static_cast<Eigen::Index>(i)) = T(threshold_[i]);
     for (std::size_t i = 0; i < kActuators; ++i) g_actuator_(static_cast<Eigen::Index>(i)) = T(c.g_actuator_rad[i]);
   }
 
@@ -30,19 +138,37 @@ template <typename T> class CommandTrigger {
   [[nodiscard]] bool update(const Vec5<T>& u, const Mat3<T>& h) noexcept {
     using std::abs;
     bool event = !primed_ || !enabled_;
-    if (!event) {
+    if (since_event_ < min_periods_) ++since_event_;
+    refreshed_ = 0;
+    if (!event && since_event_ >= min_periods_) {
       if (space_ == TriggerSpace::effect) {
         const Vec4<T> delta = effect(u - sent_, h), held = effect(sent_, h);
-        for (Eigen::Index i = 0; i < 4; ++i) event = event || abs(delta(i)) > a_ * abs(held(i)) + g_effect_(i);
+        for (Eigen::Index i = 0; i < 4; ++i) {
+          bound_(i) = a_ * abs(held(i)) + g_effect_(i);
+          event = event || abs(delta(i)) > bound_(i);
+        }
+        if (!kConstrainedFlash && event && residual_ > T(0)) {
+          refresh_needed(u, h, delta);
+          since_event_ = 0;
+          primed_ = true;
+          return true;
+        }
       } else {
         for (Eigen::Index i = 0; i < 5; ++i)
           event = event || abs(u(i) - sent_(i)) > a_ * abs(sent_(i)) + g_actuator_(i);
       }
     }
-    if (event) sent_ = u;
+    if (event) {
+      sent_ = u;
+      refreshed_ = 0x1F;
+      since_event_ = 0;
+    }
     primed_ = true;
     return event;
   }
+
+  /// The actuators the last update() refreshed (bit i: actuator i took the new command); 0 without an event.
+  [[nodiscard]] std::uint8_t refreshed() const noexcept { return refreshed_; }
 
   /// E u: the Euler-axis accelerations (H B u) and the heave acceleration of a command.
   [[nodiscard]] Vec4<T> effect(const Vec5<T>& u, const Mat3<T>& h) const noexcept {
@@ -53,19 +179,69 @@ template <typename T> class CommandTrigger {
     return out;
   }
 
+  /// The command the actuators have now when it is not the last one sent (a first-order hold's extrapolation):
+  /// the next update() compares against it.
+  void hold(const Vec5<T>& in_force) noexcept { sent_ = in_force; }
+
+  /// The command held: the last one sent to each actuator.
   [[nodiscard]] const Vec5<T>& sent() const noexcept { return sent_; }
   void reset() noexcept {
     primed_ = false;
     sent_.setZero();
+    since_event_ = 0;
   }
 
+  /// The effect thresholds in force (the configured ones, raised to the noise floor's rule).
+  [[nodiscard]] const std::array<double, 4>& effect_thresholds() const noexcept { return threshold_; }
+  [[nodiscard]] std::uint32_t min_interval_periods() const noexcept { return min_periods_; }
+
  private:
+  /// The greedy choice of the header: refresh actuators until the others' residual effect is within
+  /// residual_ x bound_ on every axis.
+  void refresh_needed(const Vec5<T>& u, const Mat3<T>& h, const Vec4<T>& delta) noexcept {
+    using std::abs;
+    Eigen::Matrix<T, 4, 5> cols;
+    cols.template topRows<3>() = h * e_.template topRows<3>();
+    cols.row(3) = e_.row(3);
+    const Vec5<T> du = u - sent_;
+    Vec4<T> rest = delta;
+    const auto over = [this](T x, Eigen::Index i) { return abs(x) > residual_ * bound_(i); };
+    for (int pass = 0; pass < 5; ++pass) {
+      bool fine = true;
+      for (Eigen::Index i = 0; i < 4; ++i) fine = fine && !over(rest(i), i);
+      if (fine) break;
+      Eigen::Index best = -1;
+      T best_score = T(-1);
+      for (Eigen::Index j = 0; j < 5; ++j) {
+        if (((static_cast<unsigned>(refreshed_) >> static_cast<unsigned>(j)) & 1U) != 0U) continue;
+        T score = T(0);
+        for (Eigen::Index i = 0; i < 4; ++i) {
+          const T x = abs(cols(i, j) * du(j));
+          score = std::max(score, bound_(i) > T(0) ? x / bound_(i) : (x > T(0) ? std::numeric_limits<T>::max() : T(0)));
+        }
+        if (score > best_score) {
+          best_score = score;
+          best = j;
+        }
+      }
+      refreshed_ = static_cast<std::uint8_t>(refreshed_ | (1U << static_cast<unsigned>(best)));
+      rest -= cols.col(best) * du(best);
+      sent_(best) = u(best);
+    }
+  }
+
   TriggerSpace space_;
   bool enabled_;
   T a_;
   Eigen::Matrix<T, 4, 5> e_;
   Vec4<T> g_effect_;
   Vec5<T> g_actuator_;
+  std::uint32_t min_periods_;
+  T residual_;
+  Vec4<T> bound_ = Vec4<T>::Zero();
+  std::uint8_t refreshed_ = 0;
+  std::array<double, 4> threshold_{};
+  std::uint32_t since_event_ = 0;
   bool primed_ = false;
   Vec5<T> sent_ = Vec5<T>::Zero();
 };

@@ -17,6 +17,9 @@
 //   7. the servo model advanced with the command in force.
 // In both, the command in force is clamped to travel and its change per period to slew x dt (x the periods
 // since the last send), so no command leaves the firmware outside the actuators' limits, by construction.
+// With a declared sensor noise (cfg.sensing, docs/model.md 4.12) the measurements are first conditioned on
+// the firmware's model (conditioning.hpp), and the command trigger's thresholds rise to the noise floor; its
+// minimum inter-event time (cfg.min_interval_s) holds in either case.
 #pragma once
 
 #include <algorithm>
@@ -26,10 +29,12 @@
 
 #include "svfc/core/allocation.hpp"
 #include "svfc/core/command_trigger.hpp"
+#include "svfc/core/conditioning.hpp"
 #include "svfc/core/control_allocation.hpp"
 #include "svfc/core/controller_config.hpp"
 #include "svfc/core/flight_path.hpp"
 #include "svfc/core/math.hpp"
+#include "svfc/core/measurement.hpp"
 #include "svfc/core/observer.hpp"
 #include "svfc/core/reference.hpp"
 #include "svfc/core/servo_model.hpp"
@@ -40,15 +45,6 @@
 #include "svfc/status.hpp"
 
 namespace svfc::core {
-
-template <typename T> struct Measurement {
-  Vec3<T> euler_rad = Vec3<T>::Zero();         ///< phi, theta, psi.
-  Vec3<T> omega_body_rad_s = Vec3<T>::Zero();  ///< p, q, r.
-  T v_body_m_s = T(0);                         ///< Lateral body velocity (planing estimate, governors).
-  T w_body_m_s = T(0);                         ///< Vertical body velocity (planing estimate, heave, governors).
-  Vec5<T> deflection_rad = Vec5<T>::Zero();    ///< Measured deflections (actuator feedback), where valid.
-  std::uint8_t deflection_valid = 0;           ///< Bit i: deflection_rad(i) is a fresh measurement.
-};
 
 template <typename T> struct StepResult {
   Status status = Status::not_initialised;  ///< ok, or why the command was held.
@@ -95,7 +91,9 @@ template <typename T> class Controller {
         servo_(cfg.limits.travel_rad, cfg.limits.slew_rad_s, cfg.limits.lag_s, cfg.dt_s),
         governor_(cfg.governor, cfg.bank_to_turn, model_.cavity().planing_onset_rad, cfg.vehicle.speed_m_s,
                   cfg.vehicle.gravity_m_s2, cfg.dt_s),
-        heave_(cfg.heave, cfg.vehicle.speed_m_s, cfg.vehicle.gravity_m_s2, cfg.vehicle.cavitator_arm_m, cfg.dt_s) {
+        heave_(cfg.heave, cfg.vehicle.speed_m_s, cfg.vehicle.gravity_m_s2, cfg.vehicle.cavitator_arm_m, cfg.dt_s),
+        conditioner_(cfg.sensing, cfg.dt_s),
+        first_hold_(cfg) {
     if (cfg_status_ == Status::ok && !allocator_.full_rank()) cfg_status_ = Status::invalid_config;
     if (cfg_status_ == Status::ok && constrained_ && !constrained_allocator_.full_rank())
       cfg_status_ = Status::invalid_config;
@@ -127,7 +125,10 @@ template <typename T> class Controller {
   /// until the next step() (no copy on the fixed-rate path; copy it to keep it longer).
   /// (flatten: the law, the observer and Eigen's small kernels are inlined into the fixed-rate path; the
   /// flyable pipeline's parts stay out of line, so the paper's step pays nothing for them.)
-  [[nodiscard, gnu::flatten]] const StepResult<T>& step(const Measurement<T>& m, const Reference<T>& ref_in) noexcept {
+  /// With a declared sensor noise (cfg.sensing), every finite sample first goes through the measurement
+  /// conditioning (conditioning.hpp) and the law sees its estimate; with none, the sample itself.
+  [[nodiscard, gnu::flatten]] const StepResult<T>& step(const Measurement<T>& sample,
+                                                        const Reference<T>& ref_in) noexcept {
     using std::abs;
     // The result is built in place in held_ (one copy, the return): a refused step changes only its status,
     // event and send flags, so the previous command stays in force.
@@ -136,10 +137,14 @@ template <typename T> class Controller {
     out.send = false;
     if (cfg_status_ != Status::ok) return finish(cfg_status_);
     // One test for the 17 inputs: 0 x is NaN exactly when x is infinite or NaN, and a NaN survives the sum.
-    const T zero = zero_if_finite(m.euler_rad) + zero_if_finite(m.omega_body_rad_s) + T(0) * m.v_body_m_s +
-                   T(0) * m.w_body_m_s + zero_if_finite(ref_in.x1d_rad) + zero_if_finite(ref_in.x1d_dot_rad_s) +
-                   zero_if_finite(ref_in.x1d_ddot_rad_s2);
+    const T zero = zero_if_finite(sample.euler_rad) + zero_if_finite(sample.omega_body_rad_s) +
+                   T(0) * sample.v_body_m_s + T(0) * sample.w_body_m_s + zero_if_finite(ref_in.x1d_rad) +
+                   zero_if_finite(ref_in.x1d_dot_rad_s) + zero_if_finite(ref_in.x1d_ddot_rad_s2);
     if (!(zero == T(0))) return finish(Status::non_finite_measurement);
+    if constexpr (!kConstrainedFlash) {
+      if (conditioner_.active()) condition(sample);
+    }
+    const Measurement<T>& m = conditioner_.active() ? conditioned_ : sample;
     const model::EulerTrig<T> trig = model::EulerTrig<T>::of(m.euler_rad.x(), m.euler_rad.y());
     if (!(abs(trig.cos_theta) >= singular_cos_)) return finish(Status::singular_attitude);
 
@@ -189,6 +194,9 @@ template <typename T> class Controller {
     observer_.step(e2, observe_applied_ ? observed_input_ : out.eta, f, dt_);
     observer_ready_ = true;
     if (!ideal_servos_) servo_.advance(out.u_rad);
+    if constexpr (!kConstrainedFlash) {
+      if (conditioner_.active()) conditioner_.predict(predicted_acceleration(m, trig));
+    }
     if (since_send_ < kMaxPeriods) ++since_send_;
     return finish(Status::ok);
   }
@@ -197,6 +205,8 @@ template <typename T> class Controller {
   /// one (an event, the observer re-initialised from that step's e2). The configuration is kept. O(1).
   void reset() noexcept {
     observer_ready_ = false;
+    conditioner_.reset();
+    first_hold_.reset();
     trigger_.reset();
     commands_.reset();
     servo_.reset();
@@ -215,6 +225,8 @@ template <typename T> class Controller {
   [[nodiscard]] const PrioritizedAllocation<T>& constrained_allocator() const noexcept {
     return constrained_allocator_;
   }
+  [[nodiscard]] const Conditioner<T>& conditioner() const noexcept { return conditioner_; }
+  [[nodiscard]] const CommandTrigger<T>& command_trigger() const noexcept { return commands_; }
 
  private:
   static std::array<Axis, 4> axes(const std::array<AllocAxis, 4>& p) noexcept {
@@ -231,11 +243,28 @@ template <typename T> class Controller {
     return Vec3<T>(w(a.x()), w(a.y()), w(a.z()));
   }
 
-  /// The Euler-axis acceleration the deflection really there produces (planing is in F already).
-  [[gnu::noinline]] Vec3<T> applied_acceleration(const Mat3<T>& h, const StepResult<T>& out) const noexcept {
-    const Vec5<T>& u = ideal_servos_ ? out.u_rad : out.u_applied_rad;
+  /// The body angular acceleration of the deflection u alone (planing is in F already).
+  [[gnu::noinline]] Vec3<T> deflection_acceleration(const Vec5<T>& u) const noexcept {
     const model::BodyLoads<T> loads = model_.loads(u, T(0), T(0), T(0), T(0));
-    return h * loads.moment_n_m.cwiseQuotient(model_.inertia_kg_m2());
+    return loads.moment_n_m.cwiseQuotient(model_.inertia_kg_m2());
+  }
+
+  /// The Euler-axis acceleration the deflection really there produces.
+  Vec3<T> applied_acceleration(const Mat3<T>& h, const StepResult<T>& out) const noexcept {
+    return h * deflection_acceleration(ideal_servos_ ? out.u_rad : out.u_applied_rad);
+  }
+
+  /// The conditioned measurement of a finite sample (out of line: the fixed-rate path pays a call only).
+  [[gnu::noinline]] void condition(const Measurement<T>& sample) noexcept { conditioned_ = conditioner_.update(sample); }
+
+  /// The body angular acceleration over the coming period for the conditioning's rate prediction: the known
+  /// dynamics at the conditioned state, the deflection in force (the servo model's, or the command), and the
+  /// observer's disturbance estimate z2 taken to the body frame (H^-1 z2).
+  [[gnu::noinline]] Vec3<T> predicted_acceleration(const Measurement<T>& m,
+                                                   const model::EulerTrig<T>& trig) const noexcept {
+    return plane_acceleration(m) + model_.gyroscopic_acceleration(m.omega_body_rad_s) +
+           deflection_acceleration(ideal_servos_ ? held_.u_rad : servo_.deflection_rad()) +
+           model::euler_rate_matrix_inverse(trig) * observer_.z2();
   }
 
   /// The governed reference into governed_; returns the pitch share (flight_path.hpp).
@@ -264,9 +293,16 @@ template <typename T> class Controller {
   [[gnu::noinline]] void command_step(const Vec3<T>& tau, const Mat3<T>& h, const model::EulerTrig<T>& trig,
                                       const Measurement<T>& m, const Reference<T>& ref, const Reference<T>& ref_in,
                                       T pitch_share, StepResult<T>& out) noexcept {
+    if (first_hold_.active() && sent_once_) {
+      // The command in force now, as the actuators extrapolate the last one sent along its slope.
+      first_hold_.in_force(T(since_send_) * dt_, travel_, out.u_rad);
+      commands_.hold(out.u_rad);
+    }
     const Vec5<T> u_c = constrained_command(tau, trig, m, ref, ref_in, pitch_share, out);
+    if (first_hold_.active()) first_hold_.observe(u_c, dt_);
     out.event = commands_.update(u_c, h);
-    if (out.event) accept(u_c, out);
+    if (out.event) accept(commands_.sent(), out);  // u_c, or (residual_fraction) u_c where it was needed
+    if (first_hold_.active() && out.event) first_hold_.sent(out.u_rad, slew_step_, dt_);
     out.eta = tau;
   }
 
@@ -363,6 +399,9 @@ template <typename T> class Controller {
   ServoModel<T> servo_;
   FlightPathGovernor<T> governor_;
   HeaveLaw<T> heave_;
+  Conditioner<T> conditioner_;
+  Measurement<T> conditioned_{};
+  Hold<T> first_hold_;
   Vec5<T> travel_, slew_step_, guard_, lead_;
   bool observer_ready_ = false;
   bool sent_once_ = false;

@@ -35,8 +35,21 @@ enum class TriggerSpace : std::uint8_t { tau, effect, actuator };
 /// What the observer's model-reference input is: eta (the paper: the held demand) or applied (the
 /// acceleration of the deflection the servo model says is really there: no windup under saturation or lag).
 enum class ObserverInput : std::uint8_t { eta, applied };
+/// What the actuators do with a command between events: hold it (zero, the paper) or extrapolate it along the
+/// slope sent with it (first: u(t) = u_k + slope_k (t - t_k), within travel; in-process only so far, the
+/// ACT_CMD frame carries no slope).
+enum class CommandHold : std::uint8_t { zero, first };
 /// Axes the constrained allocation serves, in priority order (control_allocation.hpp's Axis).
 enum class AllocAxis : std::uint8_t { roll = 0, pitch = 1, yaw = 2, heave = 3 };
+
+/// A constrained-flash build (SVFC_CONSTRAINED_FLASH: the bare-metal images, whose budget is 64 KiB) leaves
+/// out the measurement conditioning (sensing.* noise), the first-order hold and the trigger's partial refresh;
+/// check() refuses a configuration that asks for them. The minimum inter-event time stays.
+#ifdef SVFC_CONSTRAINED_FLASH
+inline constexpr bool kConstrainedFlash = true;
+#else
+inline constexpr bool kConstrainedFlash = false;
+#endif
 
 inline constexpr std::size_t kAxes = 3;
 inline constexpr std::size_t kActuators = 5;
@@ -76,6 +89,21 @@ struct BankToTurnConfig {
   double chi_rate_max = 0.15;  ///< rad/s.
   double phi_max = 0.6;        ///< rad.
   double wn = 4.0;             ///< rad/s, the bank filter's natural frequency.
+};
+
+/// What the firmware knows of its sensors (their datasheet, as 1 sigma per sample at the control rate) and the
+/// model error its conditioning allows (conditioning.hpp). All noise zero (the default): the measurements
+/// are used as they arrive, and the trigger's thresholds are the configured ones.
+struct SensingConfig {
+  std::array<double, kAxes> attitude_noise_rad{};  ///< Euler angles, white part.
+  std::array<double, kAxes> rate_noise_rad_s{};    ///< Body rates.
+  double velocity_noise_m_s = 0.0;                 ///< Body v and w.
+  /// The body angular acceleration the model may miss per period (1 sigma): the rate filter's process noise.
+  std::array<double, kAxes> model_accel_error_rad_s2{0.5, 0.5, 0.5};
+  double model_velocity_error_m_s2 = 2.0;  ///< The same for v and w.
+  /// Noise-floor rule of the command trigger: each threshold is at least this many times the standard
+  /// deviation of the command effect that the conditioned noise produces (command_trigger.hpp); 0: off.
+  double trigger_sigmas = 0.0;
 };
 
 struct ControllerConfig {
@@ -121,6 +149,16 @@ struct ControllerConfig {
   std::array<double, 4> g_effect{0.5, 0.05, 0.05, 0.05};  ///< rad/s^2 (roll, pitch, yaw), m/s^2 (heave).
   std::array<double, kActuators> g_actuator_rad{1e-3, 1e-3, 1e-3, 1e-3, 1e-3};
   ObserverInput observer_input = ObserverInput::eta;
+  /// Time regularisation of the command trigger (trigger.space effect or actuator): no event within this long
+  /// of the last one (rounded up to whole periods); 0: none. The safe command, keepalives and the first
+  /// command after start-up or a recovery are not events.
+  double min_interval_s = 0.0;
+  /// Effect-space events refresh only the actuators needed to bring the rest's effect within this fraction of
+  /// each axis' threshold (command_trigger.hpp); 0: every event refreshes all five.
+  double residual_fraction = 0.0;
+  CommandHold command_hold = CommandHold::zero;
+  double slope_filter_s = 0.005;  ///< First-order hold: time constant of the command-slope estimate.
+  SensingConfig sensing{};
 
   model::VehicleParams vehicle{};  ///< The controller's model of the vehicle.
 
@@ -162,6 +200,31 @@ struct ControllerConfig {
   }
   for (double g4 : c.g_effect) {
     if (!(std::isfinite(g4) && g4 >= 0.0)) return fail("trigger.g_effect");
+  }
+  if (!(std::isfinite(c.min_interval_s) && c.min_interval_s >= 0.0 && c.min_interval_s <= 10.0))
+    return fail("trigger.min_interval_s");
+  if constexpr (kConstrainedFlash) {
+    // Left out of this build: any use is refused (the values are never read).
+    for (std::size_t i = 0; i < kAxes; ++i) {
+      if (c.sensing.attitude_noise_rad[i] != 0.0) return fail("sensing.attitude_noise_rad");
+      if (c.sensing.rate_noise_rad_s[i] != 0.0) return fail("sensing.rate_noise_rad_s");
+    }
+    if (c.sensing.velocity_noise_m_s != 0.0) return fail("sensing.velocity_noise_m_s");
+    if (c.command_hold != CommandHold::zero) return fail("trigger.hold");
+    if (c.residual_fraction != 0.0) return fail("trigger.residual_fraction");
+  } else {
+    const auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
+    for (std::size_t i = 0; i < kAxes; ++i) {
+      if (!nonneg(c.sensing.attitude_noise_rad[i])) return fail("sensing.attitude_noise_rad");
+      if (!nonneg(c.sensing.rate_noise_rad_s[i])) return fail("sensing.rate_noise_rad_s");
+      if (!positive(c.sensing.model_accel_error_rad_s2[i])) return fail("sensing.model_accel_error_rad_s2");
+    }
+    if (!nonneg(c.sensing.velocity_noise_m_s)) return fail("sensing.velocity_noise_m_s");
+    if (!positive(c.sensing.model_velocity_error_m_s2)) return fail("sensing.model_velocity_error_m_s2");
+    if (!(nonneg(c.sensing.trigger_sigmas) && c.sensing.trigger_sigmas <= 100.0)) return fail("sensing.trigger_sigmas");
+    if (!(std::isfinite(c.slope_filter_s) && c.slope_filter_s >= 0.0)) return fail("trigger.slope_filter_s");
+    if (c.command_hold == CommandHold::first && c.trigger_space == TriggerSpace::tau) return fail("trigger.hold");
+    if (!(c.residual_fraction >= 0.0 && c.residual_fraction <= 1.0)) return fail("trigger.residual_fraction");
   }
   if (!(std::isfinite(c.lag_target_s) && c.lag_target_s >= 0.0)) return fail("controller.lag_target_s");
   if (!(std::isfinite(c.heave.k_w) && c.heave.k_w >= 0.0)) return fail("heave.k_w");

@@ -27,7 +27,11 @@ struct SimConfig {
   svfc::config::FirmwareConfig firmware{};          ///< The firmware's configuration (controller, its vehicle model).
   PlantConfig plant{};                              ///< plant.vehicle is derived by finalize(): see the header comment.
   ActuatorConfig actuators{};                       ///< The simulated actuators (the plant's truth).
-  SensorConfig sensor{};                            ///< The emulated sensor's bias and noise.
+  SensorConfig sensor{};                            ///< The emulated sensor suite (preset, model, plain noise).
+  bool sensor_declare = true;  ///< sensor.declare: the firmware's sensing.* from the sensor model (finalize()).
+  /// The firmware's sensing.* noise came from the sensor model (finalize() re-derives it after a change of the
+  /// model); false once any of them is set by key.
+  bool sensing_from_sensor = false;
   std::map<std::string, double> plant_vehicle_set;  ///< plant.vehicle.X, by field name.
   std::map<std::string, double> plant_vehicle_scale;  ///< plant.scale.X, by field name ("inertia": all three J).
 };

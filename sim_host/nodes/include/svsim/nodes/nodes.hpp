@@ -23,28 +23,89 @@ struct SensorSample {
 
 [[nodiscard]] SensorSample sample_of(const State& x, std::uint16_t seq);
 
-/// The emulated sensor's errors: a constant bias and white Gaussian noise per channel (attitude, rates, body
-/// velocity), from a seeded SplitMix64 stream (explicit Box-Muller, the same draws on every platform).
+/// The sensor classes of `sensor.preset` (docs/sensing.md cites the datasheet class of each).
+enum class SensorPreset : std::uint8_t { ideal, tactical, mems };
+
+/// The emulated sensor suite in the terms of the IMU noise model (IEEE Std 952 / the calibration tools'
+/// names), sampled at sample_period_s:
+///   gyro      white rate noise of density N (rad/s/sqrt(Hz): sigma per sample N / sqrt(dt)), a bias random
+///             walk of density K (rad/s^2/sqrt(Hz) = rad/s/sqrt(s): b += K sqrt(dt) n per sample) from a turn-on
+///             bias drawn once (1 sigma per axis);
+///   attitude  an aided INS's error: a first-order Gauss-Markov process of standard deviation sigma and
+///             correlation time tau (x = phi x + sigma sqrt(1 - phi^2) n, phi = exp(-dt / tau), started in
+///             its stationary distribution), plus white noise;
+///   velocity  a DVL: white noise and a turn-on bias drawn once (1 sigma, v and w);
+///   output    quantisation to each channel's LSB (0: none), a latency of whole and fractional samples
+///             (the truth interpolated linearly between the two samples around t - latency) and a jitter
+///             of the sampling instant, uniform in +-jitter_s (the latency of each sample clamped to
+///             [0, 62] periods).
+/// The `model` fields hold NaN where the preset's value is used (preset_model() fills them). On top of the
+/// model, the plain white-noise and bias keys of every channel (noise_*, bias_*): errors the firmware is not
+/// told of (see declared_noise()).
+struct SensorModel {
+  std::array<double, 3> gyro_noise_density_rad_s_rthz{}, gyro_bias_random_walk_rad_s2_rthz{},
+      gyro_turn_on_bias_rad_s{};
+  std::array<double, 3> ins_attitude_gm_sigma_rad{}, ins_attitude_white_rad{};
+  double ins_attitude_gm_tau_s = 0.0;
+  std::array<double, 2> dvl_noise_m_s{}, dvl_turn_on_bias_m_s{};
+  double lsb_attitude_rad = 0.0, lsb_rate_rad_s = 0.0, lsb_velocity_m_s = 0.0;
+  double latency_s = 0.0, jitter_s = 0.0;
+};
+
+/// The numbers of a preset (all zero for ideal).
+[[nodiscard]] SensorModel preset_model(SensorPreset p);
+
 struct SensorConfig {
+  SensorPreset preset = SensorPreset::ideal;
+  /// The field-model values that override the preset's, NaN where the preset's value holds.
+  SensorModel overrides = unset_model();
   std::array<double, 3> noise_attitude_rad{}, bias_attitude_rad{};
   std::array<double, 3> noise_rate_rad_s{}, bias_rate_rad_s{};
   std::array<double, 2> noise_velocity_m_s{}, bias_velocity_m_s{};
   std::uint64_t seed = 1;
+  double sample_period_s = 1e-3;  ///< The sample period (the control period; set by finalize).
+  /// The model in force: the preset's values where no override is set.
+  [[nodiscard]] SensorModel model() const;
   [[nodiscard]] bool noisy() const;
+  [[nodiscard]] static SensorModel unset_model();
 };
 
+/// What the firmware is told of this sensor (its sensing.* declaration): 1 sigma per sample of the white
+/// part of each channel of the model (gyro N / sqrt(dt), the INS's white attitude noise, the DVL's noise,
+/// each with its quantisation's LSB / sqrt(12) added in quadrature). The plain noise_* keys are not declared.
+struct DeclaredNoise {
+  std::array<double, 3> attitude_rad{}, rate_rad_s{};
+  double velocity_m_s = 0.0;
+};
+[[nodiscard]] DeclaredNoise declared_noise(const SensorConfig& c);
+
+/// The sensor's errors applied to the true samples, one call per sample period. Seeded SplitMix64 stream
+/// (explicit Box-Muller, the same draws on every platform): a run is reproducible from its seed.
 class SensorNoise {
  public:
-  explicit SensorNoise(const SensorConfig& c) : c_(c), state_(c.seed) {}
-  /// Add the bias and a fresh noise draw to every channel of s (nothing when the config is all zero).
+  explicit SensorNoise(const SensorConfig& c);
+  /// The sample the sensor reports now, from the true sample of this period (latency, jitter, errors,
+  /// quantisation); nothing changes when the config is all zero.
   void apply(SensorSample& s);
+  /// The gyro bias (turn-on plus walk) and the INS's correlated attitude error now, for tests and studies.
+  [[nodiscard]] const std::array<double, 3>& gyro_bias_rad_s() const { return gyro_bias_; }
+  [[nodiscard]] const std::array<double, 3>& attitude_gm_rad() const { return gm_; }
 
  private:
   double gauss();
+  double uniform();
   SensorConfig c_;
+  SensorModel m_;
+  bool noisy_;
   std::uint64_t state_;
   bool have_spare_ = false;
   double spare_ = 0.0;
+  bool started_ = false;
+  std::array<double, 3> gyro_bias_{}, gm_{};
+  std::array<double, 2> dvl_bias_{};
+  static constexpr std::size_t kHistory = 64;
+  std::array<SensorSample, kHistory> history_{};
+  std::size_t filled_ = 0, head_ = 0;
 };
 
 /// What the firmware sees of a sample after the codec (encode then decode): the quantised measurement.
@@ -88,6 +149,9 @@ class SensorNode {
 
 struct ActuatorNodeConfig {
   double timeout_s = 0.15;  ///< No valid command or keepalive for this long: go to neutral.
+  /// When > 0, the runners set timeout_s to this many of the firmware's keepalive periods (for_firmware()):
+  /// a node tolerates the loss of timeout_keepalives - 1 keepalives in a row. 0: timeout_s as given.
+  double timeout_keepalives = 3.0;
   /// Per actuator (0 cavitator, 1-4 fins): commands beyond this are out of range and rejected. The runners
   /// set it to the configured travel (with_travel_limits), so a frame that would move a surface past its
   /// travel is refused, whoever sent it.
@@ -98,6 +162,11 @@ struct ActuatorNodeConfig {
 /// commands within) plus half a command LSB (a command clamped to the travel is quantised to the nearest
 /// 1e-5 rad, so it may lie up to half an LSB beyond it). A genuine command is never refused by this.
 [[nodiscard]] ActuatorNodeConfig with_travel_limits(ActuatorNodeConfig c, const std::array<double, 5>& travel_rad);
+
+/// `c` as the runners use it with a firmware whose keepalive period is keepalive_ms and whose travel is
+/// travel_rad: the timeout from timeout_keepalives (when > 0), then with_travel_limits().
+[[nodiscard]] ActuatorNodeConfig for_firmware(ActuatorNodeConfig c, double keepalive_ms,
+                                              const std::array<double, 5>& travel_rad);
 
 /// The control steps between two position reports of each actuator node (actuator.feedback_ms rounded to
 /// whole periods, at least 1); 0 when feedback_ms is 0 (no reports).

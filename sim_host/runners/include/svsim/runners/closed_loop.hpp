@@ -40,6 +40,10 @@ using StepSink = std::function<void(const StepRecord&)>;
 RunSummary run_closed_loop(const SimConfig& cfg, const Scenario& scenario, const ClosedLoopOptions& opt,
                            const StepSink& sink = {});
 
+/// ConfigError when cfg asks for what the bus's frames cannot carry (trigger.hold = first): the codec and
+/// host-in-the-loop runners call it first.
+void check_bus_carries(const SimConfig& cfg);
+
 /// The final window of the convergence figure: the last 10 s, or the last third of a shorter run.
 void set_final_window(SummaryBuilder& s, double duration_s);
 
