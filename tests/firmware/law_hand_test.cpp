@@ -7,6 +7,7 @@
 #include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core
 #include <cmath>
 
+#include "law_bounds.hpp"
 #include "svfc/core/controller.hpp"
 
 namespace svfc::core {
@@ -75,7 +76,22 @@ ControllerConfig hand_gains() {
   return c;
 }
 
-TEST(SlidingModeHand, TauForAHandComputedInputInEveryVariant) {
+// Both scalars the firmware flies: double on the host (the paper's bits), float on the board (the float
+// branches of the law and the observer, with svfc::model's kernels). Each result is held to the hand value
+// within the rounding bound of its scalar (law_bounds.hpp), plus the hand value's own printed precision.
+template <typename T> class LawHand : public ::testing::Test {};
+using Scalars = ::testing::Types<float, double>;
+TYPED_TEST_SUITE(LawHand, Scalars);
+
+template <typename T> Vec3<T> as(const V3& v) { return v.cast<T>(); }
+template <typename T> V3 back(const Vec3<T>& v) { return v.template cast<double>(); }
+
+/// The hand values' own precision: printed with at least 14 digits after the point, so within 5e-15 of
+/// the 30-digit value (or 5e-15 relative above 1).
+double literal(double x) { return 5e-15 * std::max(1.0, std::abs(x)); }
+
+TYPED_TEST(LawHand, TauForAHandComputedInputInEveryVariant) {
+  using T = TypeParam;
   const V3 e1(0.5, -0.25, 0.0), e2(0.3, 0.2, -0.1), f(1.5, -2.0, 0.25), z2(0.75, -0.5, 1.25);
   for (const HandCase& hc : kHandCases) {
     ControllerConfig c = hand_gains();
@@ -83,27 +99,38 @@ TEST(SlidingModeHand, TauForAHandComputedInputInEveryVariant) {
     c.switching = hc.sw;
     c.event_gain = hc.gain;
     ASSERT_EQ(check(c), Status::ok);
-    const SlidingModeOutput<double> out = SlidingModeLaw<double>(c).compute(e1, e2, f, z2);
+    const SlidingModeOutput<T> out = SlidingModeLaw<T>(c).compute(as<T>(e1), as<T>(e2), as<T>(f), as<T>(z2));
     SCOPED_TRACE(::testing::Message() << "n_term " << int(hc.n) << " switching " << int(hc.sw) << " gain " << hc.gain);
-    // The hand values carry 15-17 digits; the law's own rounding is ~1e-15 relative.
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(out.tau(i), hc.tau(i), 1e-13 * (1 + std::abs(hc.tau(i)))) << "axis " << i;
-    EXPECT_NEAR(out.s(0), 1.38755482886596, 1e-13);
-    EXPECT_NEAR(out.s(1), -0.602750812114603, 1e-13);
-    EXPECT_EQ(out.s(2), -0.1);
+    const test::LawMagnitude m = test::law_magnitude(c, e1, e2, f, z2);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(double(out.tau(i)), hc.tau(i),
+                  test::rounding_bound<T>(m.tau(i), test::kLawRoundings) + literal(hc.tau(i)))
+          << "axis " << i;
+    }
+    EXPECT_NEAR(double(out.s(0)), 1.38755482886596, test::rounding_bound<T>(m.s(0), test::kSurfaceRoundings) + literal(1.38));
+    EXPECT_NEAR(double(out.s(1)), -0.602750812114603, test::rounding_bound<T>(m.s(1), test::kSurfaceRoundings) + literal(0.6));
+    EXPECT_EQ(out.s(2), T(-0.1)) << "e1 = 0: S is e2 itself, in T";
   }
 }
 
 // The law is linear in F and z2 with slope -(1 + a_et) on every axis: a unit change of either moves tau by
-// exactly -1.2 (event gain on). Catches a z2 or F left out, or entering with the wrong sign, in any axis.
-TEST(SlidingModeHand, TauMovesByMinusTheGainPerUnitOfFAndOfZ2) {
+// -1.2 (event gain on). Catches a z2 or F left out, or entering with the wrong sign, in any axis. The bound
+// is that of the two results subtracted, each conditioned as its inputs.
+TYPED_TEST(LawHand, TauMovesByMinusTheGainPerUnitOfFAndOfZ2) {
+  using T = TypeParam;
   ControllerConfig c = hand_gains();
-  const SlidingModeLaw<double> law(c);
+  const SlidingModeLaw<T> law(c);
   const V3 e1(0.5, -0.25, 0.0), e2(0.3, 0.2, -0.1), f(1.5, -2.0, 0.25), z2(0.75, -0.5, 1.25);
-  const V3 base = law.compute(e1, e2, f, z2).tau;
+  const Vec3<T> base = law.compute(as<T>(e1), as<T>(e2), as<T>(f), as<T>(z2)).tau;
+  const test::LawMagnitude m0 = test::law_magnitude(c, e1, e2, f, z2);
   for (int i = 0; i < 3; ++i) {
     const V3 unit = V3::Unit(i);
-    EXPECT_NEAR(law.compute(e1, e2, f, z2 + unit).tau(i) - base(i), -1.2, 1e-12) << "z2, axis " << i;
-    EXPECT_NEAR(law.compute(e1, e2, f + unit, z2).tau(i) - base(i), -1.2, 1e-12) << "F, axis " << i;
+    const test::LawMagnitude m1 = test::law_magnitude(c, e1, e2, f, z2 + unit);
+    const double tol = test::rounding_bound<T>(m0.tau(i) + m1.tau(i), test::kLawRoundings);
+    EXPECT_NEAR(double(law.compute(as<T>(e1), as<T>(e2), as<T>(f), as<T>(z2 + unit)).tau(i) - base(i)), -1.2, tol)
+        << "z2, axis " << i;
+    EXPECT_NEAR(double(law.compute(as<T>(e1), as<T>(e2), as<T>(f + unit), as<T>(z2)).tau(i) - base(i)), -1.2, tol)
+        << "F, axis " << i;
   }
 }
 
@@ -318,26 +345,37 @@ TEST(ControllerHand, TheObserversZ2EntersTheLawTwoStepsLater) {
 // step 2, axis 0: err = 0.113173625528543 -> z = (0.38696701242539, -1.43483493172975, -5.42254378549475)
 // step 2, axis 1: err = -0.12847587748773 -> z = (0.213182425935535, 1.66615486450592, 6.17325736825783)
 // step 2, axis 2: err = -0.055 -> z = (-0.187212949522306, 0.305527664754684, 1.31428018470659)
-TEST(ObserverHand, TwoEulerStepsByHand) {
-  Observer<double> obs(ControllerConfig{});
-  obs.reset(V3(0.5, 0.1, -0.2));
-  EXPECT_EQ(obs.z1(), V3(0.5, 0.1, -0.2));
-  EXPECT_EQ(obs.z2(), V3::Zero());
-  EXPECT_EQ(obs.z3(), V3::Zero());
+TYPED_TEST(LawHand, TwoObserverEulerStepsByHand) {
+  using T = TypeParam;
+  const ControllerConfig c{};
+  Observer<T> obs(c);
+  const V3 e2_0(0.5, 0.1, -0.2), e2_1(0.3, 0.35, -0.2), e2_2(0.32, 0.3, -0.15);
+  obs.reset(as<T>(e2_0));
+  EXPECT_EQ(obs.z1(), as<T>(e2_0));
+  EXPECT_EQ(obs.z2(), Vec3<T>::Zero());
+  EXPECT_EQ(obs.z3(), Vec3<T>::Zero());
   const V3 eta(1.0, -2.0, 0.5), f(-0.4, 0.25, -1.0);
-  obs.step(V3(0.3, 0.35, -0.2), eta, f, 0.01);
+  test::ObserverMagnitude m;
+  m.reset(e2_0);
+  const auto expect_state = [&](const V3& z1, const V3& z2, const V3& z3, const char* when) {
+    for (int i = 0; i < 3; ++i) {
+      SCOPED_TRACE(::testing::Message() << when << ", axis " << i);
+      EXPECT_NEAR(double(obs.z1()(i)), z1(i), test::rounding_bound<T>(m.z1(i), test::kObserverRoundings) + literal(z1(i)));
+      EXPECT_NEAR(double(obs.z2()(i)), z2(i), test::rounding_bound<T>(m.z2(i), test::kObserverRoundings) + literal(z2(i)));
+      EXPECT_NEAR(double(obs.z3()(i)), z3(i), test::rounding_bound<T>(m.z3(i), test::kObserverRoundings) + literal(z3(i)));
+    }
+  };
+  obs.step(as<T>(e2_1), as<T>(eta), as<T>(f), T(0.01));
+  m.step(c, e2_0, e2_1, eta, f, 0.01);
   const V3 z1a(0.433173625528543, 0.17152412251227, -0.205), z2a(-0.858191849428876, 1.02591740062593, 0.0),
       z3a(-3.24455450657891, 3.79308070769227, 0.0);
-  EXPECT_LT((obs.z1() - z1a).cwiseAbs().maxCoeff(), 1e-14);
-  EXPECT_LT((obs.z2() - z2a).cwiseAbs().maxCoeff(), 1e-14);
-  EXPECT_LT((obs.z3() - z3a).cwiseAbs().maxCoeff(), 1e-13);
-  obs.step(V3(0.32, 0.3, -0.15), eta, f, 0.01);
+  expect_state(z1a, z2a, z3a, "step 1");
+  obs.step(as<T>(e2_2), as<T>(eta), as<T>(f), T(0.01));
+  m.step(c, z1a, e2_2, eta, f, 0.01);
   const V3 z1b(0.38696701242539, 0.213182425935535, -0.187212949522306),
       z2b(-1.43483493172975, 1.66615486450592, 0.305527664754684),
       z3b(-5.42254378549475, 6.17325736825783, 1.31428018470659);
-  EXPECT_LT((obs.z1() - z1b).cwiseAbs().maxCoeff(), 1e-14);
-  EXPECT_LT((obs.z2() - z2b).cwiseAbs().maxCoeff(), 1e-13);
-  EXPECT_LT((obs.z3() - z3b).cwiseAbs().maxCoeff(), 1e-13);
+  expect_state(z1b, z2b, z3b, "step 2");
 }
 
 // Fed with e2 sampled from a known trajectory, e2(t) = (0.3 sin 2t + 0.1, -0.2 cos 3t, 0.05 t^2), and known

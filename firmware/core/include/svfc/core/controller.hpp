@@ -276,9 +276,8 @@ template <typename T> class Controller {
 
   /// The paper's u = B^+ H^-1 eta, within the limits.
   Vec5<T> exact_command(const Vec3<T>& eta, const model::EulerTrig<T>& trig, StepResult<T>& out) const noexcept {
-    Vec5<T> u = limited(allocator_.allocate(eta, trig), false);
-    out.u_demand_rad = u;
-    return u;
+    out.u_demand_rad = allocator_.allocate(eta, trig);
+    return limited(out.u_demand_rad, false);
   }
 
   /// The flyable pipeline's command for a demand: constrained allocation, lag compensation, the limits.

@@ -237,7 +237,8 @@ struct ControllerConfig {
   if (!positive(c.bank_to_turn.chi_rate_max)) return fail("guidance.chi_rate_max");
   if (!(c.bank_to_turn.phi_max > 0.0 && c.bank_to_turn.phi_max < 1.5)) return fail("guidance.phi_max");
   if (!positive(c.bank_to_turn.wn)) return fail("guidance.wn");
-  // The heave law, the governors and the actuator-space triggers act through the constrained allocation.
+  // The heave law and the actuator-space triggers act through the constrained allocation (the governors
+  // shape the reference and serve either allocation).
   const bool needs_constrained = c.heave.enabled || c.trigger_space != TriggerSpace::tau;
   if (needs_constrained && c.allocation != AllocationMode::constrained) return fail("allocation.mode");
   bool seen[4] = {false, false, false, false};
