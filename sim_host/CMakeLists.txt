@@ -28,7 +28,7 @@ svfc_warnings(svsim_scenarios)
 
 add_library(svsim_nodes STATIC nodes/src/nodes.cpp)
 target_include_directories(svsim_nodes PUBLIC nodes/include)
-target_link_libraries(svsim_nodes PUBLIC svsim_plant svfc::core svfc::can_protocol)
+target_link_libraries(svsim_nodes PUBLIC svsim_plant svfc::core svfc::can_protocol PRIVATE svfc::can_secured)
 svfc_warnings(svsim_nodes)
 
 add_library(svsim_faults STATIC faults/src/faults.cpp)

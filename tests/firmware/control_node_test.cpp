@@ -439,5 +439,90 @@ TEST(ControlNode, TheReferenceOriginShiftsTheReferenceTimeByWholeSteps) {
   EXPECT_GT(max_diff_c, 1e-3) << "the origin must matter: 0.5 s later the reference is elsewhere";
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// Spoofing. A SocketCAN socket (like InProcessBus) never receives its own frames, so whatever arrives on the
+// firmware's own IDs was sent by someone else. The bench: no event after the first (g_et huge), keepalive 10
+// steps, status every 25 steps. A forger sends one CRC-valid ACT_CMD_FIN2 (+0.30 rad, counter 7) at step 33
+// and one FC_STATUS at step 60: each is counted as spoofed and nothing else, FC_STATUS's intrusion bit is set
+// in the next status frame (raised at once, step 33 and step 60, being the first after a clean status frame)
+// and clear again in the periodic frame after a clean period.
+struct SpoofRun {
+  std::vector<std::pair<std::uint64_t, can::FirmwareStatus>> status;  ///< step, decoded status frame
+  std::vector<std::uint64_t> fin2_at;  ///< steps at which the firmware sent fin 2 a frame
+  std::vector<double> fin2_rad;        ///< and the deflection each carried
+  NodeCounters counters;
+};
+SpoofRun spoof_run(SpoofResponse response) {
+  Rig rig;
+  core::ControllerConfig cfg{};
+  cfg.g_et = 1e9;
+  cfg.chi1 = 0.0111;
+  NodeConfig nc;
+  nc.keepalive_steps = 10;
+  nc.status_steps = 25;
+  nc.spoof_response = response;
+  ControlNode<double> node(cfg, nc, *rig.fw);
+  SpoofRun run;
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    rig.send_sample(0.001);
+    hal::CanFrame forged;
+    if (k == 33) {
+      EXPECT_EQ(can::encode(can::ActuatorCommand{2, 0.30, false}, 7, forged), Status::ok);
+      EXPECT_EQ(rig.sim->send(forged), Status::ok);
+    }
+    if (k == 60) {
+      EXPECT_EQ(can::encode(can::FirmwareStatus{}, 3, forged), Status::ok);
+      EXPECT_EQ(rig.sim->send(forged), Status::ok);
+    }
+    EXPECT_TRUE(node.poll_bus()) << k;
+    node.stamp_sample(k);
+    EXPECT_EQ(node.step(k).status, Status::ok) << k;
+    for (const hal::CanFrame& f : rig.drain()) {
+      std::uint8_t c = 0;
+      can::FirmwareStatus st;
+      if (f.id == can::kFirmwareStatusId && can::decode(f, st, c) == Status::ok) run.status.emplace_back(k, st);
+      can::ActuatorCommand cmd;
+      if (f.id == can::kActuatorBaseId + 2 && can::decode(f, cmd, c) == Status::ok) {
+        run.fin2_at.push_back(k);
+        run.fin2_rad.push_back(cmd.deflection_rad);
+      }
+    }
+  }
+  run.counters = node.counters();
+  return run;
+}
+
+TEST(ControlNodeSpoofing, AFrameOnAnOwnIdIsCountedAndRaisesTheIntrusionFlag) {
+  const SpoofRun run = spoof_run(SpoofResponse::alarm);
+  EXPECT_EQ(run.counters.rejects.of(Status::spoofed), 2u);
+  EXPECT_EQ(run.counters.rejects.total(), 2u) << "counted under spoofed only";
+  EXPECT_EQ(run.counters.spoofed_by_actuator, (std::array<std::uint64_t, 5>{0, 0, 1, 0, 0}));
+  EXPECT_EQ(run.counters.samples, 100u) << "the samples are untouched";
+  // Periodic frames at 0, 25, 50, 75; raised ones at 33 and 60.
+  std::vector<std::uint64_t> at;
+  for (const auto& [k, st] : run.status) at.push_back(k);
+  EXPECT_EQ(at, (std::vector<std::uint64_t>{0, 25, 33, 50, 60, 75}));
+  for (const auto& [k, st] : run.status) {
+    const bool flagged = (st.mode & can::kModeIntrusion) != 0;
+    EXPECT_EQ(flagged, k == 33 || k == 60) << "status frame at step " << k;
+    EXPECT_EQ(st.rx_rejected, k < 33 ? 0u : (k < 60 ? 1u : 2u)) << "status frame at step " << k;
+  }
+  // alarm: fin 2 hears only its schedule (the first command, keepalives every 10 steps).
+  EXPECT_EQ(run.fin2_at, (std::vector<std::uint64_t>{0, 10, 20, 30, 40, 50, 60, 70, 80, 90}));
+  EXPECT_EQ(run.counters.spoof_reasserts, 0u);
+}
+
+TEST(ControlNodeSpoofing, ReassertRepeatsTheSpoofedActuatorsCommandAtTheNextStep) {
+  const SpoofRun run = spoof_run(SpoofResponse::reassert);
+  // The forged frame arrives before step 33's poll: step 33 repeats fin 2's command in force, off its
+  // keepalive schedule, which then restarts from 33 (43, 53, ...). The FC_STATUS forgery touches no actuator.
+  EXPECT_EQ(run.fin2_at, (std::vector<std::uint64_t>{0, 10, 20, 30, 33, 43, 53, 63, 73, 83, 93}));
+  EXPECT_EQ(run.counters.spoof_reasserts, 1u);
+  EXPECT_EQ(run.counters.rejects.of(Status::spoofed), 2u);
+  // Every frame to fin 2 is the firmware's command in force (one event, at t = 0), never the forged 0.30 rad.
+  for (const double u : run.fin2_rad) EXPECT_EQ(u, run.fin2_rad.front());
+  EXPECT_NE(run.fin2_rad.front(), 0.30);
+}
+
 }  // namespace
 }  // namespace svfc::app

@@ -6,8 +6,10 @@
 
 #include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core
 #include <cmath>
+#include <string>
 
 #include "law_bounds.hpp"
+#include "running_error.hpp"
 #include "svfc/core/controller.hpp"
 
 namespace svfc::core {
@@ -270,6 +272,102 @@ TEST(ControllerHand, OneStepFromTheSheetsFormulas) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.e1_rad(i), e1(i), 1e-15) << "axis " << i;
   for (int i = 0; i < 5; ++i) EXPECT_NEAR(r.u_rad(i), u(i), 1e-12) << "actuator " << i;
   EXPECT_EQ(r.eta, r.tau);
+}
+
+// The same step in both scalars: the sheet's formulas evaluated once more with running error bounds
+// (running_error.hpp) for the scalar the controller runs in, from the measurement, the reference and the
+// vehicle's constants rounded to it. tau, F and the errors within that bound of the 30-digit hand values.
+template <typename T> struct SheetBounds {
+  using B = test::Bounded<T>;
+  B tau[3], e1[3];
+};
+template <typename T> SheetBounds<T> sheet_bounds(const HandStep& hs) {
+  using B = test::Bounded<T>;
+  const auto in = [](double x) { return B::input(x); };
+  const SheetModel sm;
+  const B phi = in(hs.m.euler_rad.x()), theta = in(hs.m.euler_rad.y()), psi = in(hs.m.euler_rad.z());
+  const B w_body[3] = {in(hs.m.omega_body_rad_s.x()), in(hs.m.omega_body_rad_s.y()), in(hs.m.omega_body_rad_s.z())};
+  const B v = in(hs.m.v_body_m_s), w = in(hs.m.w_body_m_s);
+  const B sp = sin(phi), cp = cos(phi), st = sin(theta), ct = cos(theta);
+  const B t = st / ct, sec = B::exact(1.0) / ct;
+  const B h[3][3] = {{B::exact(1), sp * t, cp * t}, {B::exact(0), cp, -sp}, {B::exact(0), sp * sec, cp * sec}};
+  B x1_dot[3];
+  for (int i = 0; i < 3; ++i) x1_dot[i] = h[i][0] * w_body[0] + h[i][1] * w_body[1] + h[i][2] * w_body[2];
+  const B phid = x1_dot[0], thd = x1_dot[1];
+  const B hd[3][3] = {{B::exact(0), cp * phid * t + sp * sec * sec * thd, -sp * phid * t + cp * sec * sec * thd},
+                      {B::exact(0), -sp * phid, -cp * phid},
+                      {B::exact(0), cp * phid * sec + sp * sec * t * thd, -sp * phid * sec + cp * sec * t * thd}};
+  // Mplane (SheetModel::mplane), sin and cos of the immersion direction as bn / ant and an / ant.
+  const B sigma = in(sm.sigma), len = in(sm.len), rn = in(sm.rn), rt = in(sm.r_tail), lc = in(sm.lc), V = in(sm.speed);
+  const B a = sqrt(in(0.82) * (B::exact(1) + sigma) / sigma), s = in(1.92) / sigma - B::exact(3);
+  const B k1 = (len / rn) / s - B::exact(1);
+  const B cc = B::exact(1) - in(4.5) * sigma / (B::exact(1) + sigma);
+  const B k2 = B::exact(1) - cc * pow(k1, 40.0 / 17.0);
+  const B rc = rn * a * sqrt(k2);
+  const B rc_dot = in(20.0 / 17.0) * a * V * cc * pow(k1, 23.0 / 17.0) / (sqrt(k2) * s);
+  const B an = (w - lc * w_body[1]) / V, bn = (v + lc * w_body[2]) / V, ant = sqrt(an * an + bn * bn);
+  const B hh = len * ant - (rc - rt), aim = ant + rc_dot / V, ratio = (rc - rt) / (hh + rc - rt);
+  const B f = in(sm.rho) * V * V * in(M_PI) * rt * rt * sin(aim) * cos(aim) * (B::exact(1) - ratio * ratio) * (rt + hh) /
+              (rt + B::exact(2) * hh);
+  const B lf = len - lc, jx = in(sm.jx), jy = in(sm.jy), jz = in(sm.jz);
+  const B fy = -f * (bn / ant), fz = -f * (an / ant);
+  const B mp[3] = {B::exact(0), lf * fz / jy, -(lf * fy) / jz};
+  const B d[3] = {w_body[1] * w_body[2] * (jy - jz) / jx, w_body[0] * w_body[2] * (jz - jx) / jy,
+                  w_body[0] * w_body[1] * (jx - jy) / jz};
+  SheetBounds<T> out;
+  const double p_gain[3] = {120, 90, 120}, chi2[3] = {250, 180, 180}, chi3[3] = {1, 0.5, 0.5};
+  const double x1d[3] = {hs.ref.x1d_rad.x(), hs.ref.x1d_rad.y(), hs.ref.x1d_rad.z()};
+  const double x1d_dot[3] = {hs.ref.x1d_dot_rad_s.x(), hs.ref.x1d_dot_rad_s.y(), hs.ref.x1d_dot_rad_s.z()};
+  const double x1d_ddot[3] = {hs.ref.x1d_ddot_rad_s2.x(), hs.ref.x1d_ddot_rad_s2.y(), hs.ref.x1d_ddot_rad_s2.z()};
+  const B euler[3] = {phi, theta, psi};
+  for (int i = 0; i < 3; ++i) {
+    const B fi = h[i][0] * (mp[0] + d[0]) + h[i][1] * (mp[1] + d[1]) + h[i][2] * (mp[2] + d[2]) +
+                 (hd[i][0] * w_body[0] + hd[i][1] * w_body[1] + hd[i][2] * w_body[2]) - in(x1d_ddot[i]);
+    const B e1 = euler[i] - in(x1d[i]), e2 = x1_dot[i] - in(x1d_dot[i]);
+    // sheet_tau's law, term by term (e1 > 0 on axes 0 and 1, < 0 on axis 2: |e1| and sgn carried by hand).
+    const double sg = e1.v > 0 ? 1.0 : -1.0;
+    const B ax = abs(e1), th = tanh(e1), pw = pow(ax, 1.4);
+    const B sv = e2 + in(p_gain[i]) * e1 + in(6.0) * pw * th;
+    const B n = in(p_gain[i]) * e2 + in(6.0 * 1.4) * pow(ax, 0.4) * th * B::exact(sg) * e2 +
+                in(6.0) * pw * (B::exact(1) - th * th) * e2;
+    const B chi1 = in(0.01 / 0.9);
+    const B tau_st = chi1 * tanh(chi1 * sv / in(0.01)) + in(chi2[i]) * sv + B::exact(sv.v > 0 ? chi3[i] : -chi3[i]);
+    out.tau[i] = in(1.1) * (-(fi + n) - tau_st);
+    out.e1[i] = e1;
+  }
+  return out;
+}
+
+TYPED_TEST(LawHand, OneControllerStepFromTheSheetsFormulas) {
+  using T = TypeParam;
+  const HandStep hs;
+  const SheetBounds<T> sb = sheet_bounds<T>(hs);
+  const double tau_hand[3] = {-554.365065614297, 368.864242925760, -98.542059892680};
+  for (int i = 0; i < 3; ++i) {
+    // The running evaluation reproduces the hand values (its value is the double one).
+    EXPECT_NEAR(sb.tau[i].v, tau_hand[i], 1e-9) << "axis " << i;
+  }
+  Measurement<T> m;
+  m.euler_rad = hs.m.euler_rad.cast<T>();
+  m.omega_body_rad_s = hs.m.omega_body_rad_s.cast<T>();
+  m.v_body_m_s = T(hs.m.v_body_m_s);
+  m.w_body_m_s = T(hs.m.w_body_m_s);
+  Reference<T> ref;
+  ref.x1d_rad = hs.ref.x1d_rad.cast<T>();
+  ref.x1d_dot_rad_s = hs.ref.x1d_dot_rad_s.cast<T>();
+  ref.x1d_ddot_rad_s2 = hs.ref.x1d_ddot_rad_s2.cast<T>();
+  Controller<T> ctl(ControllerConfig{});
+  ASSERT_EQ(ctl.config_status(), Status::ok);
+  const StepResult<T> r = ctl.step(m, ref);
+  ASSERT_EQ(r.status, Status::ok);
+  EXPECT_TRUE(r.event);
+  for (int i = 0; i < 3; ++i) {
+    const double tol_tau = sb.tau[i].e + literal(tau_hand[i]), tol_e1 = sb.e1[i].e + literal(sb.e1[i].v);
+    EXPECT_NEAR(double(r.tau(i)), tau_hand[i], tol_tau) << "axis " << i << " (bound " << tol_tau << ")";
+    EXPECT_NEAR(double(r.e1_rad(i)), sb.e1[i].v, tol_e1) << "axis " << i;
+    this->RecordProperty("tau_error_fraction_of_bound_" + std::to_string(i),
+                   std::to_string(std::abs(double(r.tau(i)) - tau_hand[i]) / tol_tau));
+  }
 }
 
 // Three steps with the same measurement: step 1 (t0) as above; its observer step from z(0) = (e2, 0, 0) has

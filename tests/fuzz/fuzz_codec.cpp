@@ -475,7 +475,7 @@ void round_trip(svfc::fuzz::Input& in) {
     }
     default: {
       const std::uint8_t sel = in.u8();
-      const std::uint8_t raw = (sel & 0x80U) != 0 ? in.u8() : static_cast<std::uint8_t>(svfc::kAllStatuses[sel % 30U]);
+      const std::uint8_t raw = (sel & 0x80U) != 0 ? in.u8() : static_cast<std::uint8_t>(svfc::kAllStatuses[sel % svfc::kAllStatuses.size()]);
       const std::uint8_t mode = in.u8();
       const std::uint16_t events = in.u16();
       const std::uint16_t rejected = in.u16();

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Fuzz target: the firmware's ControlNode (firmware/app) over an in-process bus, in float (the board's
 // scalar) and double. The input first picks a configuration through the firmware's own keys (the paper or
-// the flyable profile; actuator travel, slew, safe command, node timing, trigger, gains), which must pass
+// the flyable profile; actuator travel, slew, safe command, node timing, trigger, gains, the response to
+// spoofed frames), which must pass
 // config::check() as svfc requires; then a sequence of operations: complete sensor samples with any values
 // (in any order, with losses and counter jumps), whole samples as one CAN FD frame (SENS_SAMPLE_FD, any counter,
 // bit-flipped, as a classic frame), single sensor frames, actuator position reports (any flags, counters
@@ -9,17 +10,18 @@
 // a correct CRC), bit-flipped valid frames, frames handed to on_frame() directly (malformed ones too), control steps at
 // increasing step indices (with jumps), bus-off periods and transmit deadlines that have passed. Invariants:
 //   - no sanitizer report, no crash, no assertion;
-//   - every received frame is accepted, ignored (error frames, the node's own and its peers' IDs) or
-//     counted under exactly one rejection reason: the node's RejectCounts equal, reason by reason, those of
-//     a model written from the protocol's rules (codec status, attitude beyond pi, a position report beyond
-//     1.1 x travel, alive counter per ID), so
+//   - every received frame is accepted, ignored (error frames) or counted under exactly one rejection
+//     reason: the node's RejectCounts equal, reason by reason, those of a model written from the protocol's
+//     rules (codec status, attitude beyond pi, a position report beyond 1.1 x travel, alive counter per ID,
+//     a frame on the node's own IDs spoofed), so
 //     RejectCounts.total() is the number of frames rejected; completed samples agree with the model;
 //   - every frame the node sends decodes with the codec's own decoder (actuator commands and FC_STATUS
 //     only), with +1 alive counters per ID; every command is within the configured travel (half an LSB of
 //     quantisation allowed, as the bus carries 1 mrad); the outcome, the node's counters and the frames on
-//     the bus agree; FC_STATUS reports the outcome's status, mode and the rejected-frame count;
+//     the bus agree; FC_STATUS reports the outcome's status, mode, intrusion and the rejected-frame count;
 //   - failsafe is silent after its safe command; the held command is repeated after keepalive_steps of
-//     silence and a status frame goes out on its period whenever the bus takes frames.
+//     silence and a status frame goes out on its period whenever the bus takes frames, and at once on the
+//     first intrusion after a status frame without one.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -100,6 +102,7 @@ bool configure(Input& in, cfg::FirmwareConfig& fc) {
     sets.push_back(std::string("node.actuator_feedback=") + (in.flag() ? "on" : "off"));
   }
   if ((sel & 0x40U) != 0) sets.push_back("controller.chi2=" + cfg::format_number(std::pow(10.0, in.u8() % 7U)));
+  if ((sel & 0x80U) != 0) sets.push_back("node.spoof_response=reassert");
   for (const std::string& s : sets) {
     if (keys.apply_assignment(fc, s)) return false;
   }
@@ -116,6 +119,7 @@ struct Model {
   std::uint8_t ctr[3]{};
   svfc::RejectCounts rejects{};
   std::uint64_t rejected = 0, samples = 0;
+  bool intrusion = false;  ///< A frame on one of the node's own IDs since its last status frame.
 
   static bool within_pi(double a) {
     constexpr double kLimit = std::numbers::pi + 0.5 * can::kAttitudeLsbRad;  // pi, encoded, rounds up
@@ -163,7 +167,12 @@ struct Model {
       return false;
     }
     if (i < 0) {
-      if (!f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId)) return false;
+      // The node's own IDs: no controller receives its own frames, so another transmitter sent this one.
+      if (!f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId)) {
+        reject(Status::spoofed);
+        intrusion = true;
+        return false;
+      }
       reject(f.extended ? Status::bad_format : Status::unknown_id);
       return false;
     }
@@ -455,6 +464,7 @@ template <typename T> class Run {
         FUZZ_CHECK(((st.mode & can::kModeHolding) != 0) == (out.status != Status::ok), at + ": holding bit");
         FUZZ_CHECK(st.rx_rejected == (total > 0xFFFFU ? 0xFFFFU : total), at + ": FC_STATUS rejected frames");
         FUZZ_CHECK(st.events == (node_.counters().events & 0xFFFFU), at + ": FC_STATUS events");
+        FUZZ_CHECK(((st.mode & can::kModeIntrusion) != 0) == model_.intrusion, at + ": intrusion bit");
         ++status;
       } else {
         FUZZ_CHECK(false, at + ": the node sent a frame of ID " + std::to_string(f.id));
@@ -479,12 +489,18 @@ template <typename T> class Run {
       last_command_k_ = k_;
     }
     // FC_STATUS on its period (the node's grid of status_steps).
+    // Between periods, the first intrusion after a status frame without one raises a status frame at once.
+    const bool raise = model_.intrusion && !intrusion_reported_ && status_due_seen_;
     const bool due = !status_due_seen_ || k_ - status_grid_k_ >= nc_.status_steps;
     if (due) {
       status_due_seen_ = true;
       status_grid_k_ = k_ - k_ % nc_.status_steps;
     }
-    FUZZ_CHECK((status != 0) == (due && tx_ok), at + ": status frame off its period");
+    FUZZ_CHECK((status != 0) == ((due || raise) && tx_ok), at + ": status frame off its period");
+    if (status != 0) {
+      intrusion_reported_ = model_.intrusion;
+      model_.intrusion = false;
+    }
 
     actuator_total_ += actuator;
     keepalive_total_ += keepalive;
@@ -532,6 +548,7 @@ template <typename T> class Run {
   bool commanded_ = false;
   std::uint64_t last_command_k_ = 0;
   bool status_due_seen_ = false;
+  bool intrusion_reported_ = false;
   std::uint64_t status_grid_k_ = 0;
   std::uint64_t actuator_total_ = 0, keepalive_total_ = 0, status_total_ = 0, tx_failures_ = 0;
 };

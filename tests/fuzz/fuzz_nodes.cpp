@@ -4,9 +4,10 @@
 // frame carries, in or out of sequence, keepalive or not, any actuator ID and its neighbours), arbitrary
 // frames, bit-flipped valid commands, time steps, timeout ticks, and sensor-node samples of arbitrary finite
 // states. Invariants:
-//   ActuatorNodes::handle  not_for_us exactly for non-actuator IDs and error frames, changing nothing; a
-//     rejected frame changes nothing but one rejection counter, the one the codec's status, the accept
-//     limit or the alive counter (a SequenceCheck per actuator) gives; an accepted command or keepalive is
+//   ActuatorNodes::handle  not_for_us exactly for non-actuator IDs (but the nodes' own ACT_FB IDs, spoofed)
+//     and error frames, changing nothing; a rejected frame changes nothing but one rejection counter, the
+//     one the codec's status, the accept limit, the alive counter (a SequenceCheck per actuator) or a
+//     frame on an own ID gives; an accepted command or keepalive is
 //     the decoded value and counts once; every command in force is within the accept limit or neutral;
 //   ActuatorNodes::tick    exactly the actuators silent for longer than the timeout go to neutral, each
 //     counted once; any_neutral() says whether one is;
@@ -133,7 +134,10 @@ class Run {
     ActuatorNodes::Outcome expected = ActuatorNodes::Outcome::not_for_us;
     Status reason = Status::ok;
     can::ActuatorCommand cmd;
-    if (can::is_actuator_id(f.id) && !f.error) {
+    if (!f.error && !f.extended && can::is_feedback_id(f.id)) {
+      expected = ActuatorNodes::Outcome::rejected;  // the nodes' own report IDs: a spoofer's frame
+      reason = Status::spoofed;
+    } else if (can::is_actuator_id(f.id) && !f.error) {
       std::uint8_t c = 0;
       reason = can::decode(f, cmd, c);
       if (reason == Status::ok && std::abs(cmd.deflection_rad) > cfg_.accept_limit_rad[cmd.index])

@@ -240,7 +240,7 @@ TEST(CodecGolden, FirmwareStatus) {
 // the output untouched.
 TEST(CodecGolden, StatusDecoderRefusesUnknownStatusBytes) {
   const auto known = [](int v) {
-    return v <= 7 || (v >= 16 && v <= 20) || (v >= 22 && v <= 29) || (v >= 32 && v <= 40);
+    return v <= 7 || (v >= 16 && v <= 20) || (v >= 22 && v <= 29) || (v >= 32 && v <= 41);
   };
   int accepted = 0;
   for (int v = 0; v < 256; ++v) {
@@ -262,7 +262,7 @@ TEST(CodecGolden, StatusDecoderRefusesUnknownStatusBytes) {
       EXPECT_EQ(c, 99);
     }
   }
-  EXPECT_EQ(accepted, 30);  // 8 + 5 + 8 + 9
+  EXPECT_EQ(accepted, 31);  // 8 + 5 + 8 + 10
 }
 
 // Strict +1: after a committed counter `last`, a first look at `c` is accepted exactly when

@@ -56,7 +56,8 @@ TEST(DbcValues, ModeSignalsSitOnTheProtocolsBits) {
   const Bit bits[] = {{"TriggerEnabled", can::kModeTriggerEnabled},
                       {"SampleStale", can::kModeSampleStale},
                       {"CommandHeld", can::kModeHolding},
-                      {"NodeMode", can::kModeNodeMask}};
+                      {"NodeMode", can::kModeNodeMask},
+                      {"Intrusion", can::kModeIntrusion}};
   for (const Bit& b : bits) {
     const std::regex sg(std::string(" SG_ ") + b.name + R"( : (\d+)\|(\d+)@1\+)");
     std::smatch m;

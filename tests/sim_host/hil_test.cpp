@@ -346,8 +346,14 @@ TEST(Hil, MalformedFramesAreRejectedAndCountedAndChangeNothing) {
   EXPECT_EQ(rej["bad_counter"], 48);
   EXPECT_EQ(rej["value_not_available"], 47);
   EXPECT_EQ(can["actuator_nodes"]["rejected_total"], 48 + 48 + 48 + 47);
-  // ... and the firmware rejected the unknown IDs and the corrupted sensor frames (47 + 47).
-  EXPECT_EQ(can["accounting"]["simulator_to_firmware"]["firmware_rejected"], 47 + 47);
+  // ... and the firmware rejected every one: the four actuator-ID kinds (48 + 48 + 48 + 47) as spoofed (frames
+  // on its own command IDs), the unknown IDs and the corrupted sensor frames (47 + 47).
+  EXPECT_EQ(can["accounting"]["simulator_to_firmware"]["firmware_rejected"], 191 + 47 + 47);
+  // The corrupted sensor frames reach the simulator too, on the sensor node's own IDs: spoofed there.
+  EXPECT_EQ(can["sensor_node"]["spoofed"], 47);
+  // FC_STATUS: the periodic frames at steps 0, 100, ..., 1900 and one raised at the first intrusion (step 7,
+  // kind 0); every period after the first has spoofed frames, so all but step 0's carry the flag: 1 + 19.
+  EXPECT_EQ(can["firmware_intrusion_status_frames"], 20);
   EXPECT_EQ(can["accounting"]["foreign"]["sent"], 285);
   EXPECT_EQ(can["accounting"]["foreign"]["received"], 285);
   // The tracking is unaffected: the trace is identical to the clean run's.

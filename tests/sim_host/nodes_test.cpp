@@ -52,6 +52,40 @@ TEST(ActuatorNodes, ApplyValidCommandsRejectTheRestAndTimeOutToNeutral) {
   EXPECT_EQ(nodes.handle(sensor, 0.2), ActuatorNodes::Outcome::not_for_us);
 }
 
+// A frame on one of a node's own transmit IDs was sent by someone else (no socket receives its own): a
+// CRC-valid ACT_FB_FIN3 reaching the actuator nodes, and every sensor frame reaching the sensor node
+// (SENS_ATTITUDE..SENS_AUTH, 0x110-0x114), are counted as spoofed and change nothing; frames on neighbouring
+// IDs are not the nodes' own.
+TEST(SpoofedFrames, OnTheNodesOwnIdsAreCountedAndChangeNothing) {
+  ActuatorNodes nodes(ActuatorNodeConfig{}, Vec5::Zero());
+  ASSERT_EQ(nodes.handle(cmd(3, 0.1, 0), 0.0), ActuatorNodes::Outcome::accepted);
+  svfc::hal::CanFrame fb;
+  ASSERT_EQ(can::encode(can::ActuatorFeedback{3, 0.25, false, false}, 0, fb), svfc::Status::ok);
+  EXPECT_EQ(nodes.handle(fb, 0.001), ActuatorNodes::Outcome::rejected);
+  EXPECT_EQ(nodes.counters().rejects.of(svfc::Status::spoofed), 1u);
+  EXPECT_EQ(nodes.counters().rejects.total(), 1u);
+  EXPECT_NEAR(nodes.command_rad()(3), 0.1, 1e-12);
+  fb.extended = true;
+  EXPECT_EQ(nodes.handle(fb, 0.002), ActuatorNodes::Outcome::not_for_us) << "an extended ID is another frame";
+
+  SensorNode sensor;
+  int own = 0;
+  for (std::uint32_t id = 0x10F; id <= 0x115; ++id) {
+    svfc::hal::CanFrame f;
+    f.id = id;
+    f.len = 8;
+    const bool mine = id >= 0x110 && id <= 0x114;
+    EXPECT_EQ(sensor.judge(f), mine) << "ID " << id;
+    own += mine ? 1 : 0;
+  }
+  svfc::hal::CanFrame error_frame;
+  error_frame.id = 0x110;
+  error_frame.error = true;
+  EXPECT_FALSE(sensor.judge(error_frame));
+  EXPECT_EQ(sensor.rejects().of(svfc::Status::spoofed), static_cast<std::uint32_t>(own));
+  EXPECT_EQ(own, 5);
+}
+
 // actuator.feedback_ms in control periods: rounded to the nearest whole period, at least one, 0 = none.
 TEST(ActuatorNodes, FeedbackPeriodInSteps) {
   EXPECT_EQ(feedback_period_steps(0.0, 1e-3), 0);

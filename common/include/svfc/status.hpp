@@ -47,6 +47,7 @@ enum class [[nodiscard]] Status : std::uint8_t{
     bad_sequence = 38,         ///< A sensor frame does not belong to the sample being assembled.
     bad_mac = 39,              ///< The truncated MAC of an authenticated frame does not verify.
     replayed = 40,             ///< The freshness value does not advance: a replayed or duplicated frame.
+    spoofed = 41,              ///< On an ID only this receiver transmits: another transmitter uses it.
 };
 
 /// Short stable name, for logs, JSON and the DBC value table. Never returns null.
@@ -112,12 +113,14 @@ constexpr const char* to_string(Status s) noexcept {
       return "bad_mac";
     case Status::replayed:
       return "replayed";
+    case Status::spoofed:
+      return "spoofed";
   }
   return "unknown";
 }
 
 /// Every value, in numeric order (the DBC value table and the tests iterate over it).
-inline constexpr std::array<Status, 30> kAllStatuses{
+inline constexpr std::array<Status, 31> kAllStatuses{
     Status::ok,
     Status::singular_attitude,
     Status::non_finite_measurement,
@@ -148,14 +151,15 @@ inline constexpr std::array<Status, 30> kAllStatuses{
     Status::bad_sequence,
     Status::bad_mac,
     Status::replayed,
+    Status::spoofed,
 };
 
 /// The reasons a receiver rejects a frame, in the order RejectCounts keeps them.
-inline constexpr std::array<Status, 11> kFrameRejections{
+inline constexpr std::array<Status, 12> kFrameRejections{
     Status::bad_length,   Status::unknown_id,    Status::bad_format,
     Status::bad_crc,      Status::bad_counter,   Status::value_not_available,
     Status::out_of_range, Status::reserved_bits, Status::bad_sequence,
-    Status::bad_mac,      Status::replayed,
+    Status::bad_mac,      Status::replayed,      Status::spoofed,
 };
 
 /// True for the values a frame receiver may report as its reason to reject.
@@ -210,6 +214,6 @@ static_assert(static_cast<int>(Status::bad_length) == 32 && static_cast<int>(Sta
               static_cast<int>(Status::bad_format) == 34 && static_cast<int>(Status::value_not_available) == 35 &&
               static_cast<int>(Status::out_of_range) == 36 && static_cast<int>(Status::reserved_bits) == 37 &&
               static_cast<int>(Status::bad_sequence) == 38 && static_cast<int>(Status::bad_mac) == 39 &&
-              static_cast<int>(Status::replayed) == 40);
+              static_cast<int>(Status::replayed) == 40 && static_cast<int>(Status::spoofed) == 41);
 
 }  // namespace svfc

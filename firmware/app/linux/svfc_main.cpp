@@ -419,8 +419,14 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
   for (svfc::Status r : svfc::kFrameRejections) {
     if (c.rejects.of(r) != 0) std::cerr << ' ' << svfc::to_string(r) << ' ' << c.rejects.of(r);
   }
+  std::cerr << " (" << c.rejects.total() << " in all)";
+  if (c.rejects.of(svfc::Status::spoofed) != 0) {
+    std::cerr << "; INTRUSION: frames on svfc's own IDs (spoofed) per actuator";
+    for (const std::uint64_t n : c.spoofed_by_actuator) std::cerr << ' ' << n;
+    std::cerr << ", commands reasserted " << c.spoof_reasserts;
+  }
   const svfc::hal::BusCounters b = bus.counters();
-  std::cerr << " (" << c.rejects.total() << " in all), tx failures " << c.tx_failures << "; bus: " << b.tx_dropped
+  std::cerr << ", tx failures " << c.tx_failures << "; bus: " << b.tx_dropped
             << " tx dropped (queue full), " << b.tx_deadline_missed << " past their deadline, " << b.rx_overflow
             << " lost to receive-queue overflow, " << b.rx_error_frames << " error frames, " << b.bus_off_events
             << " bus-off";

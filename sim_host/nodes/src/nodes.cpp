@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "svfc/hal/can/secured.hpp"  // kSensorAuthId (SENS_AUTH), one of the sensor node's IDs
+
 namespace svsim {
 
 namespace can = svfc::hal::can;
@@ -300,6 +302,12 @@ ActuatorNodeConfig for_firmware(ActuatorNodeConfig c, double keepalive_ms, const
   return with_travel_limits(c, travel_rad);
 }
 
+bool SensorNode::judge(const svfc::hal::CanFrame& f) {
+  const bool own = !f.error && !f.extended && f.id >= can::kSensorAttitudeId && f.id <= can::kSensorAuthId;
+  if (own) (void)rejects_.add(svfc::Status::spoofed);
+  return own;
+}
+
 ActuatorNodeConfig with_travel_limits(ActuatorNodeConfig c, const std::array<double, 5>& travel_rad) {
   for (std::size_t i = 0; i < 5; ++i) {
     c.accept_limit_rad[i] = std::min(c.accept_limit_rad[i], travel_rad[i] + 0.5 * can::kDeflectionLsbRad);
@@ -311,6 +319,11 @@ ActuatorNodes::ActuatorNodes(const ActuatorNodeConfig& cfg, const Vec5& neutral_
     : cfg_(cfg), neutral_(neutral_rad), command_(neutral_rad) {}
 
 ActuatorNodes::Outcome ActuatorNodes::handle(const svfc::hal::CanFrame& f, double t_s) {
+  if (!f.error && !f.extended && can::is_feedback_id(f.id)) {
+    // The nodes' own position-report IDs: another transmitter sent this (no socket receives its own).
+    (void)counters_.rejects.add(svfc::Status::spoofed);
+    return Outcome::rejected;
+  }
   if (!can::is_actuator_id(f.id) || f.error) return Outcome::not_for_us;
   can::ActuatorCommand cmd;
   std::uint8_t ctr = 0;

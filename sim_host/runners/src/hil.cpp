@@ -138,6 +138,7 @@ struct Accounting {
   std::uint64_t foreign_sent = 0, foreign_received = 0, unknown_received = 0, malformed_sent = 0;
   std::uint64_t to_dead_nodes = 0;  ///< Frames for actuator nodes that had died (fault injection).
   std::uint64_t status_frames_received = 0;
+  std::uint64_t status_frames_intrusion = 0;  ///< FC_STATUS frames with the intrusion flag set.
   std::uint64_t sync_sent = 0, sync_received = 0;  ///< Authentication: freshness-sync frames (both ways).
   long firmware_rejected_last_status = 0;
   std::uint32_t firmware_rejected_last_ack = 0;
@@ -393,6 +394,7 @@ class HilSession {
     if (can::decode(f, st, c) == svfc::Status::ok) {
       acc_.firmware_rejected_last_status = st.rx_rejected;
       ++acc_.status_frames_received;
+      if ((st.mode & can::kModeIntrusion) != 0) ++acc_.status_frames_intrusion;
       last_status_ns_ = mono_ns();
     }
   }
@@ -406,6 +408,7 @@ class HilSession {
     svfc::hal::can::SecureLink::Delivery d;
     if (auth_.accept(f, d) != svfc::Status::ok) return;  // not authentic or not fresh: counted by the link
     for (std::size_t i = 0; i < d.n; ++i) {
+      if (sensor_.judge(d.frames[i])) continue;  // on the sensor node's own IDs: spoofed, counted there
       const ActuatorNodes::Outcome o = nodes_.handle(d.frames[i], t);
       if (o == ActuatorNodes::Outcome::accepted || o == ActuatorNodes::Outcome::keepalive) last_act_ = d.frames[i];
     }
@@ -630,6 +633,8 @@ class HilSession {
                      {"babbled", fc.babbled}};
     if (acc_.feedback_sent > 0) can["accounting"]["simulator_to_firmware"]["feedback_sent"] = acc_.feedback_sent;
     can["firmware_rx_rejected_last_status"] = acc_.firmware_rejected_last_status;
+    can["firmware_intrusion_status_frames"] = acc_.status_frames_intrusion;
+    can["sensor_node"] = {{"spoofed", sensor_.rejects().of(svfc::Status::spoofed)}};
     if (auth_.on()) {
       can["authentication"] = {{"nodes", auth_.json()},
                                {"sync_frames", {{"sent", acc_.sync_sent}, {"received", acc_.sync_received}}}};
@@ -663,6 +668,13 @@ class HilSession {
        << meter_.table(duration, opt_.bitrate_bit_s, opt_.data_bitrate_bit_s) << "    foreign frames      "
        << acc_.foreign_sent << " (" << acc_.malformed_sent << " malformed); rejected by the actuator nodes "
        << nc.rejects.total() << ", by the firmware " << acc_.firmware_rejected_last_ack << "\n";
+    const std::uint64_t spoofed_here = sensor_.rejects().of(svfc::Status::spoofed) + nc.rejects.of(svfc::Status::spoofed);
+    if (acc_.status_frames_intrusion > 0 || spoofed_here > 0) {
+      tx << "    spoofing            the firmware flagged an intrusion in " << acc_.status_frames_intrusion
+         << " status frames; frames on the simulator's own IDs: sensor node "
+         << sensor_.rejects().of(svfc::Status::spoofed) << ", actuator nodes " << nc.rejects.of(svfc::Status::spoofed)
+         << "\n";
+    }
     if (!faults_.empty()) {
       tx << "    faults              sensor lost " << fc.lost[0] << " of " << fc.offered[0] << ", firmware frames lost "
          << fc.lost[1] << " of " << fc.offered[1] << ", silenced " << acc_.sensor_silenced << ", babbled " << fc.babbled

@@ -493,6 +493,11 @@ Registry<C> build_firmware_registry() {
   r.add(flag_key<C>("node.actuator_feedback",
                     "use the actuators' position reports (ACT_FB) as measured deflections (on/off)",
                     SVFC_REF(node.actuator_feedback)));
+  r.add(choice_key<C, app::SpoofResponse>(
+      "node.spoof_response",
+      "a frame on one of the firmware's own command IDs is counted as spoofed and flagged in FC_STATUS (alarm); "
+      "reassert also repeats the command in force to that actuator at the next step",
+      SVFC_REF(node.spoof_response), {{"alarm", app::SpoofResponse::alarm}, {"reassert", app::SpoofResponse::reassert}}));
   return r;
 }
 #undef SVFC_REF
@@ -571,6 +576,7 @@ app::NodeConfig node_config(const FirmwareConfig& c) {
   n.safe_command_rad = c.node.safe_command_rad;
   n.deadband_lsb = static_cast<std::uint32_t>(c.node.deadband_lsb);
   n.use_feedback = c.node.actuator_feedback;
+  n.spoof_response = c.node.spoof_response;
   return n;
 }
 

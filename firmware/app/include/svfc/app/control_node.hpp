@@ -28,6 +28,11 @@
 // use_feedback says, a report that the actuator has gone to neutral on its own timeout (TimedOut) while the
 // node holds a command for it, outside failsafe, makes the next step repeat the held command to that actuator
 // at once (a keepalive, counted as feedback_resends), unless a frame went to it in the last step (in flight).
+// Spoofing (docs/model.md 5.2): no CAN controller or SocketCAN socket receives its own frames, so a frame on
+// one of the node's own IDs (ACT_CMD_*, FC_STATUS) comes from another transmitter. It is rejected as
+// Status::spoofed, sets FC_STATUS.Mode's intrusion bit until the next status frame (the first one after a
+// clean period goes out at once), and with spoof_response = reassert repeats the spoofed actuator's command
+// in force at the next step.
 // The caller owns the clock and the bus; no heap, no exceptions, O(frames pending) per call.
 #pragma once
 
@@ -59,6 +64,8 @@ enum class Mode : std::uint8_t { normal = 0, degraded = 1, failsafe = 2 };
   return "unknown";
 }
 
+enum class SpoofResponse : std::uint8_t { alarm = 0, reassert = 1 };
+
 struct NodeConfig {
   std::uint32_t keepalive_steps = 50;       ///< Longest actuator silence (50 ms at 1 kHz).
   std::uint32_t status_steps = 100;         ///< Status frame period (100 ms at 1 kHz).
@@ -71,6 +78,11 @@ struct NodeConfig {
   bool use_feedback = false;
   /// Sent once on entering failsafe, clamped to the controller's limits.travel_rad.
   std::array<double, hal::can::kActuatorCount> safe_command_rad{};
+  /// What a frame on one of the node's own command IDs (a spoofer) makes it do, beyond counting it and
+  /// flagging FC_STATUS: alarm only, or reassert (the spoofed actuator's command in force goes out again at
+  /// the next step, outside failsafe). A constrained-flash build (core::kConstrainedFlash) has alarm only:
+  /// config_status() refuses reassert there.
+  SpoofResponse spoof_response = SpoofResponse::alarm;
 };
 
 /// What one control step did.
@@ -98,6 +110,10 @@ struct NodeCounters {
   /// repeated because a report said the actuator had timed out to neutral.
   std::array<std::uint64_t, hal::can::kActuatorCount> feedback_frames_by_actuator{};
   std::uint64_t feedback_used = 0, feedback_resends = 0;
+  /// Frames received on a command ID (rejects counts them as spoofed, FC_STATUS too), per actuator, and the
+  /// commands in force sent again because of them (spoof_response = reassert).
+  std::array<std::uint64_t, hal::can::kActuatorCount> spoofed_by_actuator{};
+  std::uint64_t spoof_reasserts = 0;
   RejectCounts rejects{};  ///< Every rejected frame, under its precise reason.
 };
 
@@ -124,7 +140,11 @@ template <typename T> class ControlNode {
 
   /// Follow a reference table (see ReferenceGenerator::set_table); the storage must outlive the node.
   void set_reference_table(const core::ReferenceRow* rows, std::size_t n) noexcept { reference_.set_table(rows, n); }
-  [[nodiscard]] Status config_status() const noexcept { return controller_.config_status(); }
+  /// The controller's, or invalid_config for a response a constrained-flash build leaves out (reassert).
+  [[nodiscard]] Status config_status() const noexcept {
+    if (core::kConstrainedFlash && node_.spoof_response != SpoofResponse::alarm) return Status::invalid_config;
+    return controller_.config_status();
+  }
 
   /// Drain the receive queue; true when a new complete sensor sample has arrived.
   bool poll_bus() noexcept {
@@ -161,7 +181,8 @@ template <typename T> class ControlNode {
       on_feedback(f);
       return false;
     } else if (!f.extended && (is_actuator_id(f.id) || f.id == kFirmwareStatusId)) {
-      return false;  // our own traffic as other nodes see it (or a peer's); not for this node
+      on_spoofed(f);
+      return false;
     } else {
       (void)counters_.rejects.add(f.extended ? Status::bad_format : Status::unknown_id);
       return false;
@@ -245,13 +266,22 @@ template <typename T> class ControlNode {
     if (mode_ == Mode::degraded) ++counters_.degraded_steps;
     if (mode_ == Mode::failsafe) ++counters_.failsafe_steps;
     last_status_ = out.status;
-    if (mode_ != Mode::failsafe && have_command_) send_keepalives(k, out);
-    else fb_neutral_ = 0;  // failsafe: the actuators are meant to time out
+    if (mode_ != Mode::failsafe && have_command_) {
+      send_keepalives(k, out);
+    } else {
+      fb_neutral_ = 0;  // failsafe: the actuators are meant to time out
+      spoofed_mask_ = 0;
+    }
+    // The first intrusion since the last status frame raises one at once (within the status period's
+    // budget: at most one extra frame per period).
+    const bool raise = intrusion_ && !intrusion_reported_ && status_sent_;
     // Status on its period, by the clock: a step index that jumps (skipped periods) still gets its frame.
     if (node_.status_steps != 0 && (!status_sent_ || k - last_status_step_ >= node_.status_steps)) {
       send_status(out);
       status_sent_ = true;
       last_status_step_ = k - k % node_.status_steps;
+    } else if (node_.status_steps != 0 && raise) {
+      send_status(out);
     }
     out.mode = mode_;
     return out;
@@ -361,6 +391,23 @@ template <typename T> class ControlNode {
     ++counters_.samples;
   }
 
+  /// A frame on one of this node's own IDs (the commands, FC_STATUS). No CAN controller or SocketCAN socket
+  /// receives its own transmissions, so another transmitter sent it: counted as spoofed (per actuator for the
+  /// commands), flagged in FC_STATUS, and with spoof_response = reassert the spoofed actuator's command in
+  /// force goes out again at the next step. O(1).
+  void on_spoofed(const hal::CanFrame& f) noexcept {
+    (void)counters_.rejects.add(Status::spoofed);
+    intrusion_ = true;
+    if (!hal::can::is_actuator_id(f.id)) return;
+    const auto i = static_cast<std::size_t>(f.id - hal::can::kActuatorBaseId);
+    ++counters_.spoofed_by_actuator[i];
+    if constexpr (!core::kConstrainedFlash) {
+      if (node_.spoof_response == SpoofResponse::reassert) {
+        spoofed_mask_ = static_cast<std::uint8_t>(spoofed_mask_ | (1U << i));
+      }
+    }
+  }
+
   /// A position report (ACT_FB): validate, count, keep the deflection for the next step. O(1).
   void on_feedback(const hal::CanFrame& f) noexcept {
     hal::can::ActuatorFeedback fb{};
@@ -384,13 +431,16 @@ template <typename T> class ControlNode {
   /// keepalive_steps, or reported gone to neutral (ACT_FB TimedOut) with no frame to it in the last step.
   /// O(actuators).
   void send_keepalives(std::uint64_t k, StepOutcome& out) noexcept {
-    const std::uint8_t neutral = fb_neutral_;
+    const std::uint8_t neutral = fb_neutral_, spoofed = core::kConstrainedFlash ? std::uint8_t{0} : spoofed_mask_;
     fb_neutral_ = 0;
+    spoofed_mask_ = 0;
     for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
       if ((attempted_ & (1U << i)) != 0U) continue;
       const bool resend = (neutral & (1U << i)) != 0U && k - last_tx_step_[i] > 1;
-      if (!resend && k - last_tx_step_[i] < node_.keepalive_steps) continue;
+      const bool reassert = (spoofed & (1U << i)) != 0U;
+      if (!resend && !reassert && k - last_tx_step_[i] < node_.keepalive_steps) continue;
       if (resend) ++counters_.feedback_resends;
+      if (reassert) ++counters_.spoof_reasserts;
       hal::CanFrame f;
       if (hal::can::encode(hal::can::ActuatorCommand{i, static_cast<double>(held_(i)), true}, act_ctr_[i], f) !=
           Status::ok) {
@@ -427,13 +477,17 @@ template <typename T> class ControlNode {
     st.mode = static_cast<std::uint8_t>((static_cast<unsigned>(mode_) << hal::can::kModeNodeShift) |
                                         (trigger_enabled_ ? hal::can::kModeTriggerEnabled : 0U) |
                                         (last_status_ == Status::sample_stale ? hal::can::kModeSampleStale : 0U) |
-                                        (last_status_ != Status::ok ? hal::can::kModeHolding : 0U));
+                                        (last_status_ != Status::ok ? hal::can::kModeHolding : 0U) |
+                                        (intrusion_ ? hal::can::kModeIntrusion : 0U));
     st.events = static_cast<std::uint16_t>(counters_.events & 0xFFFFU);
     const std::uint32_t rej = counters_.rejects.total() + (extra_rejects_ != nullptr ? extra_rejects_->total() : 0U);
     st.rx_rejected = static_cast<std::uint16_t>(rej > 0xFFFFU ? 0xFFFFU : rej);
     hal::CanFrame f;
     (void)hal::can::encode(st, status_ctr_, f);
     if (transmit(f) == Status::ok) {
+      // The flag covers the frames since the last status frame: cleared once reported, re-armed by the next.
+      intrusion_reported_ = intrusion_;
+      intrusion_ = false;
       status_ctr_ = static_cast<std::uint8_t>((status_ctr_ + 1U) & 0x0FU);
       ++out.frames_sent;
       ++counters_.status_frames;
@@ -471,6 +525,9 @@ template <typename T> class ControlNode {
   std::array<double, hal::can::kActuatorCount> fb_rad_{};  ///< Each actuator's last reported deflection.
   std::uint8_t fb_fresh_ = 0;    ///< Bit i: a report from actuator i arrived since the last controller step.
   std::uint8_t fb_neutral_ = 0;  ///< Bit i: actuator i reported it went to neutral on its timeout.
+  std::uint8_t spoofed_mask_ = 0;  ///< Bit i: a frame on actuator i's command ID arrived (reassert pending).
+  bool intrusion_ = false;           ///< A frame on an own ID arrived since the last status frame.
+  bool intrusion_reported_ = false;  ///< The last status frame carried the intrusion flag.
 
   std::uint8_t act_ctr_[hal::can::kActuatorCount]{};
   std::uint8_t status_ctr_ = 0;

@@ -133,8 +133,13 @@ class SensorNode {
   /// The decoded form of the last frames(): bit-identical to what a receiver decodes.
   [[nodiscard]] const SensorSample& last_decoded() const { return decoded_; }
   [[nodiscard]] std::uint16_t seq() const { return seq_; }
+  /// A frame received from the bus: true (and counted as spoofed) when it is on one of the node's own IDs
+  /// (SENS_ATTITUDE..SENS_AUTH), which only another transmitter can have sent. O(1).
+  bool judge(const svfc::hal::CanFrame& f);
+  [[nodiscard]] const svfc::RejectCounts& rejects() const { return rejects_; }
 
  private:
+  svfc::RejectCounts rejects_{};
   std::uint8_t counter_ = 0;
   std::uint16_t seq_ = 0;
   SensorSample decoded_{};
@@ -181,7 +186,8 @@ class ActuatorNodes {
  public:
   ActuatorNodes(const ActuatorNodeConfig& cfg, const Vec5& neutral_rad);
   enum class Outcome { not_for_us, accepted, keepalive, rejected };
-  /// Validate one frame (ID, length, CRC, counter, range); a rejected frame changes nothing.
+  /// Validate one frame (ID, length, CRC, counter, range); a rejected frame changes nothing. A frame on the
+  /// nodes' own position-report IDs (ACT_FB_*) is rejected as spoofed: no socket receives its own frames.
   Outcome handle(const svfc::hal::CanFrame& f, double t_s);
   /// Apply the timeout at time t.
   void tick(double t_s);

@@ -245,6 +245,9 @@ struct NodeSettings {
   /// Use the actuators' position reports (ACT_FB) as measured deflections (the simulator sends them with
   /// actuator.feedback_ms > 0).
   bool actuator_feedback = false;
+  /// A frame on one of the firmware's own command IDs: alarm (count, FC_STATUS) or reassert (and repeat
+  /// the command in force to that actuator).
+  app::SpoofResponse spoof_response = app::SpoofResponse::alarm;
 };
 
 /// What the firmware process is configured with: the controller core, the application node and the

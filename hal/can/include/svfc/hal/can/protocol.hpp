@@ -135,16 +135,18 @@ struct SensorSampleFd {
   SensorPsiVelocity velocity;
 };
 /// FC_STATUS.Mode bits: 0 trigger enabled, 1 sample stale, 2 command held (last status not ok), 3-4 the
-/// node's mode (0 normal, 1 degraded, 2 failsafe).
+/// node's mode (0 normal, 1 degraded, 2 failsafe), 5 intrusion (a frame on one of the firmware's own IDs
+/// arrived since the last status frame: another transmitter uses them).
 inline constexpr unsigned kModeTriggerEnabled = 0x01U;
 inline constexpr unsigned kModeSampleStale = 0x02U;
 inline constexpr unsigned kModeHolding = 0x04U;
 inline constexpr unsigned kModeNodeShift = 3U;
 inline constexpr unsigned kModeNodeMask = 0x18U;
+inline constexpr unsigned kModeIntrusion = 0x20U;
 
 struct FirmwareStatus {
   Status last_status = Status::ok;
-  std::uint8_t mode = 0;          ///< bit 0 trigger enabled, bit 1 sensor timeout, bit 2 holding.
+  std::uint8_t mode = 0;          ///< The kMode* bits above.
   std::uint16_t events = 0;       ///< Trigger events, modulo 65536.
   std::uint16_t rx_rejected = 0;  ///< Rejected frames, saturating.
 };
