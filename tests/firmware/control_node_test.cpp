@@ -524,5 +524,27 @@ TEST(ControlNodeSpoofing, ReassertRepeatsTheSpoofedActuatorsCommandAtTheNextStep
   EXPECT_NE(run.fin2_rad.front(), 0.30);
 }
 
+// A flood: 100 frames of an unknown ID queued ahead of a complete sample. One poll_bus() takes kPollBudget (64)
+// of them, counts the budget hit and leaves the rest queued; the next takes the other 36 and the sample's 3
+// frames (39 < 64: no hit) and reports the sample.
+TEST(ControlNodeFlood, PollBusTakesAtMostItsBudgetPerCall) {
+  Rig rig;
+  ControlNode<double> node(core::ControllerConfig{}, NodeConfig{}, *rig.fw);
+  hal::CanFrame junk;
+  junk.id = 0x321;
+  junk.len = 8;
+  for (int i = 0; i < 100; ++i) ASSERT_EQ(rig.sim->send(junk), Status::ok);
+  rig.send_sample(0.01);
+  EXPECT_FALSE(node.poll_bus());
+  EXPECT_EQ(rig.fw->pending(), 100u + 3u - kPollBudget);
+  EXPECT_EQ(node.counters().poll_budget_hits, 1u);
+  EXPECT_EQ(node.counters().rejects.of(Status::unknown_id), kPollBudget);
+  EXPECT_TRUE(node.poll_bus());
+  EXPECT_EQ(rig.fw->pending(), 0u);
+  EXPECT_EQ(node.counters().poll_budget_hits, 1u);
+  EXPECT_EQ(node.counters().rejects.of(Status::unknown_id), 100u);
+  EXPECT_EQ(node.counters().samples, 1u);
+}
+
 }  // namespace
 }  // namespace svfc::app

@@ -21,7 +21,9 @@
 //     the bus agree; FC_STATUS reports the outcome's status, mode, intrusion and the rejected-frame count;
 //   - failsafe is silent after its safe command; the held command is repeated after keepalive_steps of
 //     silence and a status frame goes out on its period whenever the bus takes frames, and at once on the
-//     first intrusion after a status frame without one.
+//     first intrusion after a status frame without one;
+//   - poll_bus takes min(kPollBudget, queued) frames per call and counts each call that takes its budget.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -387,7 +389,20 @@ template <typename T> class Run {
   }
 
   bool poll() {
-    const bool fresh = node_.poll_bus();
+    // In budget-sized calls: each takes min(budget, queued) frames, and counts a budget hit when it takes all
+    // its budget.
+    bool fresh = false;
+    while (true) {
+      const std::size_t before = fw_->pending();
+      const std::uint64_t hits = node_.counters().poll_budget_hits;
+      fresh = node_.poll_bus() || fresh;
+      const std::size_t taken = before - fw_->pending();
+      FUZZ_CHECK(taken == std::min(before, svfc::app::kPollBudget), "poll_bus took " + std::to_string(taken) +
+                                                                       " of " + std::to_string(before) + " frames");
+      FUZZ_CHECK(node_.counters().poll_budget_hits == hits + (taken == svfc::app::kPollBudget ? 1U : 0U),
+                 "poll_bus budget hits");
+      if (taken < svfc::app::kPollBudget) break;
+    }
     FUZZ_CHECK(fw_->pending() == 0, "poll_bus left frames in the queue");
     FUZZ_CHECK(fresh == model_fresh_, "poll_bus: a completed sample disagrees with the protocol");
     model_fresh_ = false;

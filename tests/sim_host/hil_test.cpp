@@ -10,9 +10,11 @@
 #include <sched.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -358,6 +360,56 @@ TEST(Hil, MalformedFramesAreRejectedAndCountedAndChangeNothing) {
   EXPECT_EQ(can["accounting"]["foreign"]["received"], 285);
   // The tracking is unaffected: the trace is identical to the clean run's.
   EXPECT_TRUE(slurp(clean + "/trace.csv") == slurp(dirty + "/trace.csv"));
+}
+
+// A flood at vcan's full rate (can-utils' cangen with no gap: random IDs, lengths and payloads, as fast as the
+// kernel takes them) during a lockstep run and a realtime run. Both end on their own with exit 0: every
+// drain has a budget and every wait its deadline, checked whatever the queues hold. The flood shows in the
+// counters (frames lost to the receive queues' overflow, drains cut at their budget, the firmware's
+// rejections and intrusion alarms) and every firmware frame is accounted as received or lost.
+struct Flood {
+  pid_t pid = -1;
+  Flood() {
+    pid = ::fork();
+    if (pid == 0) {
+      ::execlp("cangen", "cangen", "vcan0", "-g", "0", "-p", "10", static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::usleep(300000);  // let it reach full rate
+  }
+  ~Flood() {
+    if (pid > 0) {
+      ::kill(pid, SIGTERM);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+  bool running() const { return pid > 0 && ::waitpid(pid, nullptr, WNOHANG) == 0; }
+};
+
+TEST(Hil, AFullRateFloodIsSurvivedWithinTheTimeoutsAndCounted) {
+  REQUIRE_VCAN();
+  const std::string lock = dir("flood_lockstep"), real = dir("flood_realtime");
+  Flood flood;
+  ASSERT_TRUE(flood.running()) << "cangen (can-utils) must be on the PATH: scripts/setup.sh installs it";
+  ASSERT_EQ(cli({"svsim", "hil", "--duration", "0.2", "--grace", "0.05", "--firmware", kFirmware, "--out-dir", lock,
+                 "--quiet"}),
+            0);
+  ASSERT_EQ(cli({"svsim", "hil", "--timing", "realtime", "--duration", "0.5", "--firmware", kFirmware, "--out-dir",
+                 real, "--quiet"}),
+            0);
+  ASSERT_TRUE(flood.running()) << "the flood lasted both runs";
+  for (const std::string& d : {lock, real}) {
+    SCOPED_TRACE(d);
+    const nlohmann::json can = load(d + "/summary.json")["can"];
+    const long overflow = can["simulator_bus"]["rx_overflow"].get<long>();
+    EXPECT_GT(overflow + can["drain_budget_hits"].get<long>(), 0) << "the flood must show in the counters";
+    EXPECT_GT(can["accounting"]["unknown_received"].get<long>(), 1000) << "strangers' frames received";
+  }
+  const nlohmann::json acc = load(lock + "/summary.json")["can"]["accounting"]["firmware_to_simulator"];
+  EXPECT_EQ(acc["sent"].get<long>(), acc["received"].get<long>() + acc["lost_on_bus"].get<long>() -
+                                          acc["late"].get<long>());
+  EXPECT_GT(load(lock + "/summary.json")["can"]["accounting"]["simulator_to_firmware"]["firmware_rejected"].get<long>(),
+            1000);
 }
 
 TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {

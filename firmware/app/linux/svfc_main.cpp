@@ -151,7 +151,8 @@ bool auth_handshake(svfc::hal::can::SecuredBus& bus, const Options& o) {
   const std::uint64_t give_up = now_ns() + static_cast<std::uint64_t>(o.peer_timeout_s * 1e9);
   while (!g_stop) {
     (void)bus.service();
-    for (svfc::hal::CanFrame f; bus.receive(f) == svfc::Status::ok;) {
+    svfc::hal::CanFrame f;
+    for (std::size_t n = 0; n < svfc::app::kPollBudget && bus.receive(f) == svfc::Status::ok; ++n) {
     }
     if (link->synchronised() && link->answered_all()) return true;
     if (now_ns() > give_up) break;
@@ -203,17 +204,21 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
       std::cerr << "svfc: lockstep lost at step " << k << " (message for step " << tick.step << ")\n";
       return kExitDeadPeer;
     }
-    // Receive until every frame the tick names has been seen (draining everything else too), or the grace
-    // time passes: what is still missing was lost on the bus.
+    // Receive until every frame the tick names has been seen (draining everything else too, at most
+    // kPollBudget frames beyond them), or the grace time passes, checked after every frame whatever the
+    // queue holds (a flood cannot stall the step): what is still missing was lost on the bus.
     match = TickMatch{};
     match.tick = &tick;
     match.pending = tick.frames;
     const std::uint64_t give_up = now_ns() + static_cast<std::uint64_t>(o.grace_s * 1e9);
+    std::size_t after_match = 0;
     while (true) {
       svfc::hal::CanFrame f;
       const svfc::Status s = bus.receive(f);
       if (s == svfc::Status::ok) {
         if (node.on_frame(f)) node.stamp_sample(k);
+        if (match.pending == 0 && ++after_match >= svfc::app::kPollBudget) break;  // the rest: next step
+        if (now_ns() > give_up) break;
         continue;
       }
       if (match.pending == 0 || now_ns() > give_up) break;

@@ -73,6 +73,10 @@ std::string number_text(double x) { return svfc::config::format_number(x); }
 
 /// One malformed frame of kind (n mod 6): wrong DLC, bad CRC, repeated counter, unknown ID, the raw "not
 /// available" command, and a sensor frame with a bad CRC. Always invalid: a receiver that accepts one is wrong.
+/// Frames one drain of the simulator's socket takes at most: twelve times what a real 1 Mbit/s bus carries
+/// in a 1 ms period (about 21 data-less frames), well above the runs' own traffic with any injection.
+constexpr std::size_t kDrainBudget = 256;
+
 CanFrame malformed(long n, const CanFrame& last_actuator, const CanFrame& last_sensor) {
   CanFrame f;
   switch (n % 6) {
@@ -139,6 +143,7 @@ struct Accounting {
   std::uint64_t to_dead_nodes = 0;  ///< Frames for actuator nodes that had died (fault injection).
   std::uint64_t status_frames_received = 0;
   std::uint64_t status_frames_intrusion = 0;  ///< FC_STATUS frames with the intrusion flag set.
+  std::uint64_t drain_budget_hits = 0;        ///< Drains that used their whole budget (a flood).
   std::uint64_t sync_sent = 0, sync_received = 0;  ///< Authentication: freshness-sync frames (both ways).
   long firmware_rejected_last_status = 0;
   std::uint32_t firmware_rejected_last_ack = 0;
@@ -350,15 +355,27 @@ class HilSession {
     }
   }
 
+  /// Hand the frames queued now to `fn`, at most kDrainBudget of them: the work of one drain is bounded
+  /// whatever the bus delivers (a flood), the rest stays queued for the next one, and a drain that uses its
+  /// whole budget is counted (can.drain_budget_hits).
+  template <typename F> void drain(F&& fn) {
+    CanFrame f;
+    for (std::size_t n = 0; n < kDrainBudget; ++n) {
+      if (bus_.receive(f) != svfc::Status::ok) return;
+      fn(f);
+    }
+    ++acc_.drain_budget_hits;
+  }
+
   /// Lockstep with authentication: instead of waiting for svfc's ready alone, run the start-up handshake
   /// (secured.hpp) until svfc is ready (its receivers synchronised) and the nodes' receivers are too.
   void auth_handshake(FirmwareProcess& fw) {
     const std::uint64_t give_up = mono_ns() + static_cast<std::uint64_t>(opt_.peer_timeout_s * 1e9);
     bool ready = false;
     while (true) {
-      for (CanFrame f; bus_.receive(f) == svfc::Status::ok;) {
+      drain([this](const CanFrame& f) {
         if (!f.error && can::is_sync_frame(f)) on_sync(f, 0.0);
-      }
+      });
       send_sync(0.0);
       svfc::app::LockstepAck a;
       if (!ready && fw.try_ack(a, -1)) {
@@ -463,9 +480,9 @@ class HilSession {
                             number_text(opt_.peer_timeout_s) + " s");
       }
     }
-    for (CanFrame f; bus_.receive(f) == svfc::Status::ok;) {
+    drain([this](const CanFrame& f) {
       if (!f.error) pending_rx_.push_back(f);
-    }
+    });
     return a;
   }
 
@@ -497,14 +514,13 @@ class HilSession {
       for (const CanFrame& f : pending_rx_) receive(f, k, t, &named);
       pending_rx_.clear();
       const std::uint64_t give_up = mono_ns() + static_cast<std::uint64_t>(opt_.grace_s * 1e9);
+      // The grace time is checked after every frame, whatever the queue holds: a flood cannot stall the step.
       while (named.size() > 0) {
         CanFrame f;
-        if (bus_.receive(f) == svfc::Status::ok) {
-          if (!f.error) receive(f, k, t, &named);
-          continue;
-        }
+        const bool got = bus_.receive(f) == svfc::Status::ok;
+        if (got && !f.error) receive(f, k, t, &named);
         if (mono_ns() > give_up) break;
-        (void)bus_.wait_readable(20000);
+        if (!got) (void)bus_.wait_readable(20000);
       }
       // Whatever the acknowledgement named and never came was lost on the bus; if it turns up later it is
       // counted as late.
@@ -550,11 +566,11 @@ class HilSession {
       const double t = static_cast<double>(k) * dt;
       bool event = false;
       saw_command_ = false;
-      for (CanFrame f; bus_.receive(f) == svfc::Status::ok;) {
-        if (f.error) continue;
+      drain([&](const CanFrame& f) {
+        if (f.error) return;
         if (is_firmware_id(f) && can::is_actuator_id(f.id) && kind_of(f) == FrameKind::actuator) event = true;
         receive(f, k, t, nullptr);
-      }
+      });
       if (!fw.alive()) throw DeadPeerError("the firmware died at step " + std::to_string(k) + ": " + fw.describe());
       if (mono_ns() - last_status_ns_ > static_cast<std::uint64_t>(opt_.peer_timeout_s * 1e9)) {
         throw DeadPeerError("no firmware status frame for " + number_text(opt_.peer_timeout_s) + " s at step " +
@@ -634,6 +650,7 @@ class HilSession {
     if (acc_.feedback_sent > 0) can["accounting"]["simulator_to_firmware"]["feedback_sent"] = acc_.feedback_sent;
     can["firmware_rx_rejected_last_status"] = acc_.firmware_rejected_last_status;
     can["firmware_intrusion_status_frames"] = acc_.status_frames_intrusion;
+    can["drain_budget_hits"] = acc_.drain_budget_hits;
     can["sensor_node"] = {{"spoofed", sensor_.rejects().of(svfc::Status::spoofed)}};
     if (auth_.on()) {
       can["authentication"] = {{"nodes", auth_.json()},

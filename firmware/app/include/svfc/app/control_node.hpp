@@ -114,11 +114,17 @@ struct NodeCounters {
   /// commands in force sent again because of them (spoof_response = reassert).
   std::array<std::uint64_t, hal::can::kActuatorCount> spoofed_by_actuator{};
   std::uint64_t spoof_reasserts = 0;
+  /// poll_bus() calls that used their whole budget (a flood: frames may have stayed queued).
+  std::uint64_t poll_budget_hits = 0;
   RejectCounts rejects{};  ///< Every rejected frame, under its precise reason.
 };
 
 /// Frames a node may put on the bus in one step: five commands and a status frame.
 inline constexpr std::size_t kMaxStepFrames = hal::can::kActuatorCount + 1;
+/// Frames one poll_bus() takes at most. A real 1 Mbit/s bus carries at most about 21 frames per 1 ms period
+/// (data-less frames of 47 bits); this is three times that, so only a flood beyond any real bus's rate is
+/// ever cut (vcan has no bit rate).
+inline constexpr std::size_t kPollBudget = 64;
 
 template <typename T> class ControlNode {
  public:
@@ -146,11 +152,17 @@ template <typename T> class ControlNode {
     return controller_.config_status();
   }
 
-  /// Drain the receive queue; true when a new complete sensor sample has arrived.
-  bool poll_bus() noexcept {
+  /// Drain the receive queue, at most `budget` frames; true when a new complete sensor sample has arrived.
+  /// The budget bounds the work of one call whatever the bus delivers (a flood): what it leaves stays queued
+  /// for the next call, and each call that uses all of it is counted (NodeCounters::poll_budget_hits). O(budget).
+  bool poll_bus(std::size_t budget = kPollBudget) noexcept {
     bool fresh = false;
     hal::CanFrame f;
-    while (bus_.receive(f) == Status::ok) fresh = on_frame(f) || fresh;
+    for (std::size_t n = 0; n < budget; ++n) {
+      if (bus_.receive(f) != Status::ok) return fresh;
+      fresh = on_frame(f) || fresh;
+    }
+    ++counters_.poll_budget_hits;
     return fresh;
   }
 
