@@ -6,7 +6,7 @@ set -euo pipefail
 what="${1:-host}"
 host_pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libgtest-dev libgmock-dev libmbedtls-dev
            libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev python3-matplotlib valgrind gcovr
-           clang-14 libclang-rt-14-dev clang-tidy-14)
+           clang-14 libclang-rt-14-dev clang-tidy-14 python3-canmatrix)
 vm_pkgs=(qemu-system-x86 qemu-utils linux-image-amd64 busybox-static can-utils iproute2 cpio xz-utils kmod)
 cross_pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
             g++-aarch64-linux-gnu qemu-user-static)

@@ -69,6 +69,12 @@ svfc_test(hal_tests LABEL unit
   SOURCES hal/protocol_test.cpp hal/codec_golden_test.cpp hal/dbc_values_test.cpp
   LIBS svfc::can_protocol svfc::can_secured svfc_hal_inprocess)
 target_compile_definitions(hal_tests PRIVATE SVFC_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/svfc.dbc")
+# The DBC through another project's parser (Debian's python3-canmatrix, scripts/setup.sh installs it).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME dbc_external COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/dbc_external_test.py
+                                     ${PROJECT_SOURCE_DIR}/hal/can/svfc.dbc)
+  set_tests_properties(dbc_external PROPERTIES LABELS unit)
+endif()
 target_include_directories(hal_tests PRIVATE support)
 
 # SecOC-style authentication: AES/CMAC vectors, both backends, freshness, sync; the key file (hosted).
