@@ -63,6 +63,9 @@ if(NOT CMAKE_CROSSCOMPILING)
   set_tests_properties(sweep_cli PROPERTIES LABELS closed_loop)
   add_test(NAME campaign_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/campaign_report_test.sh $<TARGET_FILE:svsim>)
   set_tests_properties(campaign_report PROPERTIES LABELS closed_loop)
+  add_test(NAME bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bad_input_test.sh $<TARGET_FILE:svsim>
+                                  $<TARGET_FILE:svfc>)
+  set_tests_properties(bad_input PROPERTIES LABELS closed_loop)
 endif()
 
 svfc_test(hal_tests LABEL unit

@@ -50,7 +50,9 @@ TEST(Config, BadKeysAndValuesNameTheKeyAndTheReason) {
   EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mas_kg", "1"); }),
             "key 'vehicle.mas_kg': unknown key (svsim keys lists them all)");
   EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg", "heavy"); }),
-            "key 'vehicle.mass_kg': expected a number, got 'heavy'");
+            "key 'vehicle.mass_kg': expected a decimal number, got 'heavy'");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg", "0x10"); }),
+            "key 'vehicle.mass_kg': expected a decimal number, got '0x10'");
   EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg", "0"); }), "key 'vehicle.mass_kg': must be > 0, got 0");
   EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg", "nan"); }),
             "key 'vehicle.mass_kg': must be finite, got 'nan'");

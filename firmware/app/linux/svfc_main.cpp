@@ -33,9 +33,11 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <vector>
 
+#include "svfc/app/cli_options.hpp"
 #include "svfc/app/config.hpp"
 #include "svfc/app/control_node.hpp"
 #include "svfc/app/lockstep.hpp"
@@ -102,18 +104,9 @@ std::uint32_t rejected_total(const svfc::app::NodeCounters& c, const svfc::hal::
   return c.rejects.total() + (bus.link() != nullptr ? bus.link()->counters().rejects.total() : 0U);
 }
 
-/// A numeric option must be finite and inside (lo, hi]; CLI11's own range checks let NaN through.
-CLI::Validator finite_in(double lo, double hi) {
-  return CLI::Validator(
-      [lo, hi](std::string& s) -> std::string {
-        char* end = nullptr;
-        const double x = std::strtod(s.c_str(), &end);
-        if (end == s.c_str() || *end != '\0' || !std::isfinite(x)) return "must be a finite number, got '" + s + "'";
-        if (!(x > lo && x <= hi)) return "must be > " + std::to_string(lo) + " and <= " + std::to_string(hi);
-        return {};
-      },
-      "FINITE", "finite");
-}
+using svfc::config::number_in;
+using svfc::config::whole_in;
+const svfc::config::Range kMilliseconds{0.0, 1e9, false, true};
 
 /// Give the side channel's blocking receive a timeout (SO_RCVTIMEO), so that one recv(2) per message waits
 /// for it, instead of a poll(2) and a recv(2). false if the socket refuses.
@@ -361,7 +354,11 @@ int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
                             {"sync_requests", l->counters().sync_requests}};
   }
   std::cout << "svfc realtime: " << js.dump() << '\n';
-  if (!o.report.empty()) std::ofstream(o.report) << js.dump() << '\n';
+  if (!o.report.empty()) {
+    std::ofstream rep(o.report);
+    rep << js.dump() << '\n';
+    if (!rep) std::cerr << "svfc: --report: writing '" << o.report << "' failed: " << std::strerror(errno) << '\n';
+  }
   return rc;
 }
 
@@ -458,26 +455,26 @@ static int svfc_main(int argc, char** argv) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--sync-fd", o.sync_fd, "Lockstep side-channel socket (inherited from svsim)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_in(std::numeric_limits<int>::max()));
   app.add_option("--scalar", o.scalar, "Controller arithmetic: double | float")
       ->check(CLI::IsMember({"double", "float"}))
       ->capture_default_str();
   app.add_option("--config", o.config_file, "TOML file of firmware keys (svfc --list-keys)")->check(CLI::ExistingFile);
   app.add_option("--set", o.sets, "KEY=VALUE override of a firmware key (repeatable)");
-  app.add_option("--keepalive-ms", o.keepalive_ms, "Same as --set node.keepalive_ms=...")->check(finite_in(0, 1e9));
-  app.add_option("--status-ms", o.status_ms, "Same as --set node.status_ms=...")->check(finite_in(0, 1e9));
+  app.add_option("--keepalive-ms", o.keepalive_ms, "Same as --set node.keepalive_ms=...")->check(number_in(kMilliseconds));
+  app.add_option("--status-ms", o.status_ms, "Same as --set node.status_ms=...")->check(number_in(kMilliseconds));
   app.add_option("--sensor-timeout-ms", o.sensor_timeout_ms, "Same as --set node.sensor_timeout_ms=...")
-      ->check(finite_in(0, 1e9));
+      ->check(number_in(kMilliseconds));
   app.add_option("--peer-timeout", o.peer_timeout_s,
                  "Seconds without a tick (lockstep) or a sensor sample (realtime) "
                  "before the peer is declared dead (exit 5)")
-      ->check(finite_in(0, 86400))
+      ->check(number_in(svfc::config::peer_timeout_range()))
       ->capture_default_str();
   app.add_option("--grace", o.grace_s, "Lockstep: seconds to wait for a frame the tick names before counting it lost")
-      ->check(finite_in(0, 60))
+      ->check(number_in(svfc::config::grace_range()))
       ->capture_default_str();
   app.add_option("--steps", o.max_steps, "Stop after this many steps (0: until stopped)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_in(std::numeric_limits<long>::max()));
   app.add_option("--report", o.report, "Realtime: write the jitter report (JSON) here");
   app.add_flag("--rt-priority", o.rt_priority, "Realtime: SCHED_FIFO 50 and mlockall when permitted");
   app.add_flag("--spin", o.spin,
@@ -539,6 +536,18 @@ static int svfc_main(int argc, char** argv) {
     std::cerr << "svfc: --spin: needs 2 CPUs (this process may use " << svfc::app::usable_cpus()
               << "): a poller on the only CPU keeps the simulator from answering\n";
     return kExitUsage;
+  }
+  if (o.grace_s > o.peer_timeout_s) {
+    std::cerr << "svfc: --grace: " << o.grace_s << " s is beyond --peer-timeout (" << o.peer_timeout_s << " s)\n";
+    return kExitUsage;
+  }
+  if (!o.report.empty()) {
+    // Made now, so that a report that cannot be written is refused before the run, not lost after it.
+    std::ofstream probe(o.report);
+    if (!probe) {
+      std::cerr << "svfc: --report: cannot write '" << o.report << "': " << std::strerror(errno) << '\n';
+      return kExitUsage;
+    }
   }
   if (o.mode == "lockstep" && o.sync_fd < 0) {
     std::cerr << "svfc: --mode lockstep needs --sync-fd (svsim hil passes it)\n";

@@ -12,6 +12,7 @@
 #include <optional>
 #include <sstream>
 
+#include "svfc/app/cli_options.hpp"
 #include "svfc/app/lockstep.hpp"
 #include "svsim/campaign/campaign.hpp"
 #include "svsim/config/sim_config.hpp"
@@ -22,17 +23,27 @@
 namespace svsim {
 namespace {
 
-/// A numeric option must be a finite number inside r (CLI11's own range checks let NaN and inf through).
-CLI::Validator number_in(svfc::config::Range r) {
-  return CLI::Validator(
-      [r](std::string& text) -> std::string {
-        double x = 0.0;
-        return svfc::config::parse_number(text, r, x);
-      },
-      "NUMBER", "finite number");
-}
+using svfc::config::number_in;
+using svfc::config::whole_in;
+constexpr std::uint64_t kAnySeed = std::numeric_limits<std::uint64_t>::max();
+/// Worker threads a campaign may ask for (0: one per core).
+constexpr std::uint64_t kMaxJobs = 1024;
+/// CAN bit rates: nominal up to ISO 11898's 1 Mbit/s, an FD data phase up to 20 Mbit/s, from 1 kbit/s.
+const svfc::config::Range kNominalBitrate{1e3, 1e6, true, true};
+const svfc::config::Range kDataBitrate{1e3, 2e7, true, true};
 const svfc::config::Range kPositive{0.0, std::numeric_limits<double>::infinity(), false};
 const svfc::config::Range kNonNegative{0.0, std::numeric_limits<double>::infinity(), true};
+
+/// --out-dir made (or found) as a directory before any output, or a ConfigError (exit 2) that says why.
+void make_out_dir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw ConfigError("--out-dir: cannot create '" + dir + "': " + ec.message());
+  if (!std::filesystem::is_directory(dir, ec)) throw ConfigError("--out-dir: '" + dir + "' is not a directory");
+  const std::string probe = dir + "/.svsim-write-test";
+  if (!std::ofstream(probe)) throw ConfigError("--out-dir: '" + dir + "' is not writable");
+  std::filesystem::remove(probe, ec);
+}
 
 /// Text of a double that reads back to the same bits.
 std::string text_of(double x) { return svfc::config::format_number(x); }
@@ -119,7 +130,8 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
   app.add_option("--scenario", rc.scenario, "Scenario name (svsim scenarios) or a .toml file")->capture_default_str();
   app.add_flag("--no-trigger", rc.no_trigger, "Disable the event trigger (send every step: the periodic baseline)");
   app.add_option("--trigger", rc.trigger, "Event test: comp (default) | norm | indep");
-  app.add_option("--dt", rc.dt_s, "Control period in s (default 0.001)")->check(number_in(kPositive));
+  app.add_option("--dt", rc.dt_s, "Control period in s (default 0.001)")
+      ->check(number_in(svfc::config::control_period_range()));
   app.add_option("--duration", rc.duration_s, "Simulated time in s (default: the scenario's, 10 s)")
       ->check(number_in(kPositive));
   app.add_option("--scalar", rc.scalar, "Controller arithmetic: double (host) | float (board)")->capture_default_str();
@@ -132,7 +144,7 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
   app.add_flag("--can-fd", rc.can_fd,
                "A CAN FD bus: the sensor sample as one SENS_SAMPLE_FD frame (run: with --codec)");
   app.add_option("--data-bitrate", rc.data_bitrate_bit_s, "CAN FD data-phase bit rate for the bus load, bit/s (5e6)")
-      ->check(number_in(kPositive));
+      ->check(number_in(kDataBitrate));
   app.add_option("--auth-key", rc.auth_key,
                  "Authenticated frames (AES-128-CMAC, hal/can/secured.hpp; run: with --codec): the pre-shared key "
                  "file (mode 0600; scripts/auth-provision.sh DIR makes one)");
@@ -232,7 +244,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   if (rc.scalar == "float") opt.scalar = Scalar::single;
   else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
   if (!rc.auth_key.empty()) opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, true);
-  std::filesystem::create_directories(rc.out_dir);
+  make_out_dir(rc.out_dir);
   TraceOutput trace(rc);
   const RunSummary s = run_closed_loop(cfg, sc, opt, trace.sink());
   write_outputs(rc, s, trace.path());
@@ -255,7 +267,7 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
       ->capture_default_str();
   app.add_option("--firmware", h.opt.firmware_path, "svfc binary (default: the one built next to svsim)");
   app.add_option("--bitrate", h.opt.bitrate_bit_s, "Nominal bitrate for the bus load, bit/s")
-      ->check(number_in(kPositive))
+      ->check(number_in(kNominalBitrate))
       ->capture_default_str();
   app.add_option("--keepalive-ms", h.keepalive_ms, "Firmware: longest actuator silence (= --set node.keepalive_ms=)")
       ->check(number_in(kPositive));
@@ -266,11 +278,13 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
       ->check(number_in(kPositive));
   app.add_option("--inject-every", h.opt.inject_every_steps,
                  "Put one malformed frame on the bus every N steps (0: none)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_in(1000000000));
   app.add_option("--fault", h.faults,
                  "Inject a fault, KIND:key=value,... (repeatable): loss, burst, delay, dup, reorder, corrupt, babble, "
                  "silence, death, link (README)");
-  app.add_option("--fault-seed", h.opt.fault_seed, "Seed of the fault injector")->capture_default_str();
+  app.add_option("--fault-seed", h.opt.fault_seed, "Seed of the fault injector")
+      ->check(whole_in(kAnySeed))
+      ->capture_default_str();
   app.add_flag("--no-candump", h.no_candump, "Do not write DIR/candump.log");
   app.add_flag("--rt-priority", h.opt.rt_priority,
                "Realtime: svfc at SCHED_FIFO 50, svsim at nice -20 (below svfc, outside the RT budget), mlockall, when "
@@ -279,10 +293,10 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
                "Lockstep: both processes poll the side channel for up to 2 ms before blocking (no sleep, no wake-up: "
                "faster when each has a CPU of its own)");
   app.add_option("--peer-timeout", h.opt.peer_timeout_s, "Seconds before a silent peer is declared dead (exit 5)")
-      ->check(number_in(kPositive))
+      ->check(number_in(svfc::config::peer_timeout_range()))
       ->capture_default_str();
   app.add_option("--grace", h.opt.grace_s, "Lockstep: seconds a frame the peer named may take to arrive")
-      ->check(number_in(kPositive))
+      ->check(number_in(svfc::config::grace_range()))
       ->capture_default_str();
 }
 
@@ -311,6 +325,10 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   }
   for (const std::string& f : h.faults) h.opt.faults.push_back(parse_fault(f));
   if (!rc.auth_key.empty()) h.opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, false);
+  if (h.opt.grace_s > h.opt.peer_timeout_s) {
+    throw ConfigError("--grace: " + text_of(h.opt.grace_s) + " s is beyond --peer-timeout (" +
+                      text_of(h.opt.peer_timeout_s) + " s)");
+  }
   if (h.opt.rt_priority && h.opt.timing != Timing::realtime)
     throw ConfigError("--rt-priority: only with --timing realtime");
   if (h.opt.spin && h.opt.timing != Timing::lockstep)
@@ -319,7 +337,7 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
     throw ConfigError("--spin: needs 2 CPUs, this process may use " + std::to_string(svfc::app::usable_cpus()) +
                       " (two pollers on one CPU keep each other from answering)");
   }
-  std::filesystem::create_directories(rc.out_dir);
+  make_out_dir(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.
   if (h.opt.rt_priority) (void)enter_realtime_priority();
@@ -353,12 +371,14 @@ void add_sweep_options(CLI::App& app, SweepCommand& sw) {
   app.add_option("--initial-attitude", sw.initial_attitude, "PHI,THETA,PSI in rad, instead of the scenario's X1(0)");
   app.add_option("--grid", sw.grid, "KEY=V1,V2,... or KEY=LO:HI:N (repeatable; the Cartesian product)");
   app.add_option("--mc", sw.spec.mc_runs, "Monte Carlo: N runs (per grid point) drawn from the --dist keys")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_in(1000000000));
   app.add_option("--dist", sw.dists, "KEY=uniform(LO,HI) | normal(MEAN,SD) | loguniform(LO,HI) (repeatable)");
   app.add_option("--seed", sw.spec.seed, "Campaign seed (every run's seed derives from it and its index)")
+      ->check(whole_in(kAnySeed))
       ->capture_default_str();
   app.add_option("--shard", sw.shard, "K/N: run only the K-th of N disjoint slices (index % N == K-1)");
-  app.add_option("--jobs,-j", sw.spec.jobs, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--jobs,-j", sw.spec.jobs, "Worker threads, at most 1024 (default 0: one per core)")
+      ->check(whole_in(kMaxJobs));
   app.add_option("--converged-deg", sw.spec.converged_deg,
                  "A run has converged when roll and pitch stay within this over the final window")
       ->check(number_in(kPositive))
@@ -446,10 +466,12 @@ int svsim_main(int argc, char** argv) {
   ol->add_option("--actuators", schedule_path,
                  "CSV t,delta_c,delta_f1,delta_f2,delta_f3,delta_f4 (s, rad); first row t = 0")
       ->required();
-  ol->add_option("--duration", ol_opt.duration_s, "Simulated time, s")->required()->check(CLI::PositiveNumber);
+  ol->add_option("--duration", ol_opt.duration_s, "Simulated time, s")->required()->check(number_in(kPositive));
   ol->add_option("--out", traj_path, "Trajectory CSV t,x,y,z,phi,theta,psi,v,w,p,q,r (SI, rad)")->required();
   ol->add_option("--initial-attitude", initial_attitude, "PHI,THETA,PSI in rad (default 0,0,0)");
-  ol->add_option("--log-every", ol_opt.log_every, "Write every N-th sub-step (default 1)")->check(CLI::PositiveNumber);
+  ol->add_option("--log-every", ol_opt.log_every, "Write every N-th sub-step (default 1)")
+      ->check(whole_in(1000000000))
+      ->check(CLI::PositiveNumber);
   add_model_options(*ol, ol_model);
 
   // run

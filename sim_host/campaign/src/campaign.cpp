@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <system_error>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -106,6 +107,10 @@ struct Row {
 /// dropped.
 std::vector<Row> read_rows(const std::string& path, const std::string& header, bool must_exist) {
   std::vector<Row> rows;
+  std::error_code ec;
+  // Never opened when it is no regular file: a FIFO would block the campaign, a directory read as empty.
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    bad("'" + path + "' is not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     if (must_exist) bad("cannot read '" + path + "'");
@@ -113,6 +118,7 @@ std::vector<Row> read_rows(const std::string& path, const std::string& header, b
   }
   std::ostringstream buffer;
   buffer << in.rdbuf();
+  if (in.bad()) bad("read error in '" + path + "'");
   const std::string all = buffer.str();
   std::size_t pos = 0;
   bool first = true;
@@ -254,6 +260,17 @@ std::uint64_t run_seed(std::uint64_t seed, long index) {
 }
 
 std::vector<RunPoint> enumerate_runs(const CampaignSpec& spec) {
+  // One value per key per run: a key twice (grid or distribution) would write two columns, one of them wrong.
+  std::vector<std::string> keys;
+  for (const GridAxis& g : spec.grid) keys.push_back(g.key);
+  if (spec.mc_runs > 0) {
+    for (const Distribution& d : spec.distributions) keys.push_back(d.key);
+  }
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (keys[i] == keys[j]) bad("--grid/--dist: key '" + keys[i] + "' is given twice");
+    }
+  }
   long grid_points = 1;
   for (const GridAxis& g : spec.grid) grid_points *= static_cast<long>(g.values.size());
   const long per_point = spec.mc_runs > 0 ? spec.mc_runs : 1;
@@ -322,25 +339,60 @@ std::string rerun_command(const CampaignBase& base, const SimConfig& cfg, const 
   return os.str();
 }
 
+/// Run p's configuration and scenario: its settings on top of the base, finalized. Throws ConfigError.
+void prepare(const CampaignBase& base, const RunPoint& p, SimConfig& cfg, Scenario& sc) {
+  cfg = base.config;
+  sc = base.scenario;
+  for (const auto& [k, v] : p.settings) {
+    if (is_init_key(k)) {
+      const int axis = k == "init.dphi_rad" ? 0 : k == "init.dtheta_rad" ? 1 : 2;
+      sc.initial_euler_rad(axis) += number(k, v);
+    } else {
+      apply_setting(cfg, k, v);
+    }
+  }
+  if (cfg.sensor.noisy()) apply_setting(cfg, "sensor.seed", std::to_string(p.seed));
+  finalize(cfg);
+}
+
+/// The rerun column run p gets: its whole configuration as a command ("" when it is invalid).
+std::string rerun_of(const CampaignBase& base, const RunPoint& p) {
+  SimConfig cfg;
+  Scenario sc;
+  try {
+    prepare(base, p, cfg, sc);
+  } catch (const ConfigError&) {
+    return {};
+  }
+  return rerun_command(base, cfg, sc.initial_euler_rad);
+}
+
+/// --resume: each row kept must be the run this campaign would make at its index, with the same seed and
+/// the same whole configuration (its rerun column), or the file belongs to another campaign specification.
+void check_resumed_row(const Row& r, const std::vector<RunPoint>& all, const CampaignBase& base,
+                       const std::string& path) {
+  const std::string at = "--resume: row " + std::to_string(r.index) + " of '" + path + "' ";
+  if (r.index < 0 || static_cast<std::size_t>(r.index) >= all.size()) bad(at + "is not a run of this campaign");
+  const RunPoint& p = all[static_cast<std::size_t>(r.index)];
+  const std::string prefix = std::to_string(p.index) + "," + std::to_string(p.seed) + ",";
+  if (r.text.rfind(prefix, 0) != 0) bad(at + "has another seed (another --seed or campaign)");
+  const std::string tail = "," + csv_field(rerun_of(base, p));
+  if (r.text.size() < tail.size() || r.text.compare(r.text.size() - tail.size(), tail.size(), tail) != 0) {
+    bad(at + "was run with another configuration than this campaign's run " + std::to_string(p.index) +
+        " (scenario, duration, profile, keys or grid values differ; its rerun column holds the old one)");
+  }
+}
+
 std::string run_one(const CampaignSpec& spec, const CampaignBase& base, const RunPoint& p, std::string& status) {
-  SimConfig cfg = base.config;
-  Scenario sc = base.scenario;
+  SimConfig cfg;
+  Scenario sc;
   std::ostringstream row;
   std::string message, rerun;
   RunSummary s;
   double t_div = std::nan("");
   status = "ok";
   try {
-    for (const auto& [k, v] : p.settings) {
-      if (is_init_key(k)) {
-        const int axis = k == "init.dphi_rad" ? 0 : k == "init.dtheta_rad" ? 1 : 2;
-        sc.initial_euler_rad(axis) += number(k, v);
-      } else {
-        apply_setting(cfg, k, v);
-      }
-    }
-    if (cfg.sensor.noisy()) apply_setting(cfg, "sensor.seed", std::to_string(p.seed));
-    finalize(cfg);
+    prepare(base, p, cfg, sc);
     rerun = rerun_command(base, cfg, sc.initial_euler_rad);
     s = run_closed_loop(cfg, sc, base.options);
   } catch (const DivergenceError& e) {
@@ -393,7 +445,10 @@ CampaignResult run_campaign(const CampaignSpec& spec, const CampaignBase& base) 
   std::vector<const RunPoint*> todo;
   std::set<long> done;
   if (spec.resume) {
-    for (const Row& r : read_rows(spec.out_path, header, false)) done.insert(r.index);
+    for (const Row& r : read_rows(spec.out_path, header, false)) {
+      check_resumed_row(r, all, base, spec.out_path);
+      done.insert(r.index);
+    }
   } else if (std::filesystem::exists(spec.out_path)) {
     bad("'" + spec.out_path + "' exists: give --resume to continue that campaign, or another --out");
   }
@@ -427,26 +482,40 @@ CampaignResult run_campaign(const CampaignSpec& spec, const CampaignBase& base) 
   const int jobs = spec.jobs > 0 ? spec.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::vector<std::thread> workers;
   for (int w = 0; w < jobs; ++w) {
-    workers.emplace_back([&] {
-      for (;;) {
-        if (g_interrupted) return;
-        const std::size_t i = next++;
-        if (i >= todo.size()) return;
-        std::string status;
-        const std::string line = run_one(spec, base, *todo[i], status);
-        if (g_interrupted) return;  // an interrupted run is not written: --resume runs it again
-        const std::lock_guard<std::mutex> lock(mutex);
-        std::fputs(line.c_str(), out);
-        std::fputc('\n', out);
-        std::fflush(out);
-        ++finished;
-        ++res.run;
-        if (status == "ok") ++ok;
-        if (status == "diverged") ++diverged;
-        if (status == "invalid") ++invalid;
-        progress.update(finished, ok, diverged, invalid);
+    // A thread the system cannot create (its limits): the campaign goes on with the workers it has, and
+    // refuses to start only when it has none.
+    try {
+      workers.emplace_back([&] {
+        for (;;) {
+          if (g_interrupted) return;
+          const std::size_t i = next++;
+          if (i >= todo.size()) return;
+          std::string status;
+          const std::string line = run_one(spec, base, *todo[i], status);
+          if (g_interrupted) return;  // an interrupted run is not written: --resume runs it again
+          const std::lock_guard<std::mutex> lock(mutex);
+          std::fputs(line.c_str(), out);
+          std::fputc('\n', out);
+          std::fflush(out);
+          ++finished;
+          ++res.run;
+          if (status == "ok") ++ok;
+          if (status == "diverged") ++diverged;
+          if (status == "invalid") ++invalid;
+          progress.update(finished, ok, diverged, invalid);
+        }
+      });
+    } catch (const std::system_error& e) {
+      if (workers.empty()) {
+        std::fclose(out);
+        std::signal(SIGINT, old_int);
+        std::signal(SIGTERM, old_term);
+        throw std::runtime_error(std::string("cannot start a worker thread: ") + e.what());
       }
-    });
+      std::fprintf(stderr, "svsim: %zu of %d worker threads started (%s); the campaign runs on them\n", workers.size(),
+                   jobs, e.what());
+      break;
+    }
   }
   for (std::thread& t : workers) t.join();
   std::fclose(out);
@@ -486,6 +555,8 @@ void merge_campaigns(const std::vector<std::string>& inputs, const std::string& 
   if (inputs.empty()) bad("merge: no input files");
   std::string header;
   {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(inputs[0], ec)) bad("merge: '" + inputs[0] + "' is not a regular file");
     std::ifstream in(inputs[0]);
     if (!in || !std::getline(in, header)) bad("merge: cannot read '" + inputs[0] + "'");
   }

@@ -7,6 +7,7 @@
 #include <ostream>
 #include <sstream>
 
+#include "svfc/app/config.hpp"
 #include "svsim/output/csv.hpp"
 
 namespace svsim {
@@ -53,8 +54,10 @@ std::vector<ScheduleRow> parse_schedule(std::istream& in, const std::string& nam
 }
 
 std::vector<ScheduleRow> read_schedule(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open the schedule file");
+  std::string text;
+  if (const std::string why = svfc::config::read_text_file(path, text); !why.empty())
+    throw ConfigError(path + ": the schedule file: " + why);
+  std::istringstream in(text);
   return parse_schedule(in, path);
 }
 

@@ -13,10 +13,16 @@ void toml_assertion_failed(const char* expr) noexcept;
 #define TOML_ASSERT(expr) ((expr) ? static_cast<void>(0) : ::svfc::config::detail::toml_assertion_failed(#expr))
 #include <toml++/toml.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -57,15 +63,60 @@ std::string Range::text() const {
 
 bool Range::ok(double x) const { return (lo_closed ? x >= lo : x > lo) && (hi_closed ? x <= hi : x < hi); }
 
+Range control_period_range() { return {1e-6, 1.0, true, true}; }
+Range peer_timeout_range() { return {0.0, 3600.0, false, true}; }
+Range grace_range() { return {0.0, 60.0, false, true}; }
+
+bool decimal_syntax(std::string_view t) {
+  std::size_t i = 0;
+  const auto digits = [&] {
+    const std::size_t from = i;
+    while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i;
+    return i - from;
+  };
+  if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+  std::size_t mantissa = digits();
+  if (i < t.size() && t[i] == '.') {
+    ++i;
+    mantissa += digits();
+  }
+  if (mantissa == 0) return false;
+  if (i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+    if (digits() == 0) return false;
+  }
+  return i == t.size();
+}
+
 std::string parse_number(std::string_view text, Range r, double& out) {
   const std::string s = Registry<int>::trim(text);
   if (s.empty()) return "expected a number, got an empty value";
+  if (!decimal_syntax(s)) {
+    const double x = std::strtod(s.c_str(), nullptr);  // inf and nan are numbers to strtod, and refused
+    return std::isfinite(x) || !std::isalpha(static_cast<unsigned char>(s.back()))
+               ? "expected a decimal number, got '" + s + "'"
+               : "must be finite, got '" + s + "'";
+  }
   char* end = nullptr;
   errno = 0;
   const double x = std::strtod(s.c_str(), &end);
   if (end != s.c_str() + s.size() || errno == ERANGE) return "expected a number, got '" + s + "'";
   if (!std::isfinite(x)) return "must be finite, got '" + s + "'";
   if (!r.ok(x)) return r.text() + ", got " + format_number(x);
+  out = x;
+  return {};
+}
+
+std::string parse_whole(std::string_view text, std::uint64_t max, std::uint64_t& out) {
+  if (text.empty()) return "expected a whole number, got an empty value";
+  std::uint64_t x = 0;
+  for (const char ch : text) {
+    if (ch < '0' || ch > '9') return "expected a whole number (decimal digits), got '" + std::string(text) + "'";
+    const auto d = static_cast<std::uint64_t>(ch - '0');
+    if (d > max || x > (max - d) / 10) return "must be at most " + std::to_string(max) + ", got '" + std::string(text) + "'";
+    x = x * 10 + d;
+  }
   out = x;
   return {};
 }
@@ -181,12 +232,44 @@ std::optional<Error> parse_toml(std::string_view text, const std::string& name, 
   return std::nullopt;
 }
 
+std::string read_text_file(const std::string& path, std::string& out) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return std::string("cannot open it: ") + std::strerror(errno);
+  struct ::stat st{};
+  std::string why;
+  if (::fstat(fd, &st) != 0) {
+    why = std::string("cannot stat it: ") + std::strerror(errno);
+  } else if (!S_ISREG(st.st_mode)) {
+    why = S_ISDIR(st.st_mode) ? "it is a directory, not a file" : "it is not a regular file (a FIFO or a device)";
+  } else if (st.st_size > kMaxTextFileBytes) {
+    why = "it is larger than " + std::to_string(kMaxTextFileBytes) + " bytes";
+  } else {
+    std::string text;
+    char buf[65536];
+    while (true) {
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n == 0) break;
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        why = std::string("read error: ") + std::strerror(errno);
+        break;
+      }
+      text.append(buf, static_cast<std::size_t>(n));
+      if (text.size() > static_cast<std::size_t>(kMaxTextFileBytes)) {
+        why = "it is larger than " + std::to_string(kMaxTextFileBytes) + " bytes";
+        break;
+      }
+    }
+    if (why.empty()) out = std::move(text);
+  }
+  ::close(fd);
+  return why;
+}
+
 std::optional<Error> read_toml(const std::string& path, std::vector<Assignment>& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{{}, "cannot open the file", path};
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_toml(ss.str(), path, out);
+  std::string text;
+  if (std::string why = read_text_file(path, text); !why.empty()) return Error{{}, why, path};
+  return parse_toml(text, path, out);
 }
 
 // --- Keys -------------------------------------------------------------------------------------------------
@@ -266,7 +349,7 @@ Registry<C> build_firmware_registry() {
       "model.immersion_sign", "alpha_im = alpha_nt (+|-|0) Rc_dot/V", SVFC_REF(controller.vehicle.immersion_sign),
       {{"plus", ImmersionSign::plus}, {"minus", ImmersionSign::minus}, {"zero", ImmersionSign::zero}}));
   // The control law.
-  r.add(number_key<C>("controller.dt_s", "control period", SVFC_REF(controller.dt_s), positive()));
+  r.add(number_key<C>("controller.dt_s", "control period", SVFC_REF(controller.dt_s), control_period_range()));
   r.add(array_key<C, 3>("controller.p", "sliding surface P (diag)", SVFC_REF(controller.p), positive()));
   r.add(array_key<C, 3>("controller.q", "sliding surface Q (diag)", SVFC_REF(controller.q), positive()));
   r.add(number_key<C>("controller.gamma1", "g = gamma1/gamma2 in (1, 2)", SVFC_REF(controller.gamma1), positive()));
@@ -513,8 +596,9 @@ std::optional<Error> load_reference_table(FirmwareConfig& c) {
   c.table_rows.clear();
   if (c.reference_table.empty()) return std::nullopt;
   const std::string& path = c.reference_table;
-  std::ifstream in(path);
-  if (!in) return Error{"reference.table", "cannot open '" + path + "'", {}};
+  std::string text;
+  if (std::string why = read_text_file(path, text); !why.empty()) return Error{"reference.table", "'" + path + "': " + why, {}};
+  std::istringstream in(text);
   std::string line;
   long lineno = 0;
   bool header = false;

@@ -107,7 +107,7 @@ struct SensingConfig {
 };
 
 struct ControllerConfig {
-  double dt_s = 1e-3;                               ///< Fixed control period.
+  double dt_s = 1e-3;                               ///< Fixed control period, 1e-6 to 1 s.
   std::array<double, kAxes> p{120.0, 90.0, 120.0};  ///< Sliding surface, linear gain.
   std::array<double, kAxes> q{6.0, 6.0, 6.0};       ///< Sliding surface, terminal gain.
   double gamma1 = 7.0;                              ///< g = gamma1 / gamma2, 1 < g < 2.
@@ -173,7 +173,7 @@ struct ControllerConfig {
     return Status::invalid_config;
   };
   const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
-  if (!positive(c.dt_s)) return fail("dt_s");
+  if (!(c.dt_s >= 1e-6 && c.dt_s <= 1.0)) return fail("dt_s");  // 1 us to 1 s: a control period
   for (std::size_t i = 0; i < kAxes; ++i) {
     if (!positive(c.p[i])) return fail("p");
     if (!positive(c.q[i])) return fail("q");

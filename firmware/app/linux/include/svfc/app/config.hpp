@@ -6,6 +6,7 @@
 // std::string, std::function and the heap at configuration time); the board image never links it.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -152,8 +153,27 @@ struct Range {
 [[nodiscard]] Range any_finite();
 [[nodiscard]] Range fraction();  ///< [0, 1)
 
-/// Parse a finite number inside r into `out`; returns "" or the reason.
+/// The ranges of the options both programs take, one home for each (svfc and svsim check the same).
+[[nodiscard]] Range control_period_range();  ///< controller.dt_s, svsim --dt: [1e-6, 1] s
+[[nodiscard]] Range peer_timeout_range();    ///< --peer-timeout: (0, 3600] s
+[[nodiscard]] Range grace_range();           ///< --grace: (0, 60] s, and not beyond the peer timeout
+
+/// Files svfc and svsim read (configuration, scenarios, tables, schedules) are at most this large.
+inline constexpr long kMaxTextFileBytes = 64L << 20;
+/// The whole of a regular file into `out`: opened non-blocking (a FIFO or a device is refused, never waited
+/// on), read to its end; returns "" or why not (not a regular file, too large, a read error), and `out` is
+/// untouched on failure.
+[[nodiscard]] std::string read_text_file(const std::string& path, std::string& out);
+
+/// A decimal number as people write it: an optional sign, digits with an optional point, an optional
+/// exponent; no hexadecimal, no inf or nan, nothing else.
+[[nodiscard]] bool decimal_syntax(std::string_view text);
+/// Parse a finite decimal number inside r into `out` (blanks around it are ignored: lists and files may
+/// align their values); returns "" or the reason.
 [[nodiscard]] std::string parse_number(std::string_view text, Range r, double& out);
+/// Parse a whole number in [0, max] written in decimal digits only (no sign, no blanks) into `out`; returns
+/// "" or the reason.
+[[nodiscard]] std::string parse_whole(std::string_view text, std::uint64_t max, std::uint64_t& out);
 /// Parse n comma-separated numbers inside r (or one, repeated n times when `broadcast`).
 [[nodiscard]] std::string parse_numbers(std::string_view text, Range r, std::size_t n, bool broadcast, double* out);
 

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# Ordinary mistakes, as a careless user makes them: each case must end at once (within 20 s, never hang)
+# with exit 2, a message that names the option or key the user wrote, and no output created. Prints one row
+# per case; fails if any case does not hold. None needs vcan: svsim hil refuses these before it opens the bus.
+# Usage: bad_input_test.sh SVSIM SVFC
+set -uo pipefail
+svsim=$(realpath "$1")
+svfc=$(realpath "$2")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work" || exit 1
+mkfifo fifo
+mkdir adir
+touch afile
+failed=0
+n=0
+printf '%-62s | %-4s | %s\n' "case" "exit" "message"
+
+# check NAME WORD [ARGS...]: runs ARGS; expects exit 2, WORD in the message, and no out/ created.
+check() {
+  local name=$1 word=$2
+  shift 2
+  rm -rf out
+  local rc msg
+  msg=$(timeout 20 "$@" 2>&1 </dev/null)
+  rc=$?
+  msg=$(printf '%s' "$msg" | tr '\n' ' ' | cut -c1-150)
+  n=$((n + 1))
+  local ok=1
+  [[ $rc -eq 2 ]] || ok=0
+  [[ $msg == *"$word"* ]] || ok=0
+  [[ ! -e out ]] || ok=0
+  printf '%-62s | %-4s | %s\n' "$name" "$rc" "$msg"
+  if [[ $ok -eq 0 ]]; then
+    echo "  FAIL: expected exit 2, '$word' in the message and no out/" >&2
+    failed=$((failed + 1))
+  fi
+}
+
+run=("$svsim" run --out-dir out --duration 0.01 --quiet)
+check "a hexadecimal number (--duration 0x10)" "--duration" "${run[@]}" --duration 0x10
+check "a number with a leading blank (--duration ' 1')" "--duration" "${run[@]}" --duration " 1"
+check "inf as a number (--plant-dt inf)" "--plant-dt" "${run[@]}" --plant-dt inf
+check "a control period of 1e-300 s (--dt)" "--dt" "${run[@]}" --dt 1e-300
+check "a control period of 1e10 s (--set controller.dt_s)" "controller.dt_s" "${run[@]}" --set controller.dt_s=1e10
+check "--out-dir is a file" "--out-dir" "$svsim" run --out-dir afile --duration 0.01 --quiet
+check "--out-dir under a file" "--out-dir" "$svsim" run --out-dir afile/x --duration 0.01 --quiet
+check "--config names a FIFO" "fifo" "${run[@]}" --config fifo
+check "--config names a directory" "adir" "${run[@]}" --config adir
+check "--scenario names a FIFO" "fifo" "${run[@]}" --scenario ./fifo
+check "a hexadecimal key value (--set controller.chi2=0x10)" "controller.chi2" "${run[@]}" --set controller.chi2=0x10
+
+hil=("$svsim" hil --out-dir out --duration 0.01 --quiet)
+check "a negative seed (--fault-seed -1)" "--fault-seed" "${hil[@]}" --fault-seed -1
+check "a bit rate of 1e-300 bit/s (--bitrate)" "--bitrate" "${hil[@]}" --bitrate 1e-300
+check "a peer timeout of 100000 s (--peer-timeout)" "--peer-timeout" "${hil[@]}" --peer-timeout 100000
+check "a grace time of 100 s (--grace)" "--grace" "${hil[@]}" --grace 100
+check "a grace time beyond the peer timeout" "--grace" "${hil[@]}" --grace 20 --peer-timeout 10
+
+sweep=("$svsim" sweep --duration 0.05 --quiet)
+check "100000 worker threads (--jobs)" "--jobs" "${sweep[@]}" --jobs 100000 --out c.csv
+check "a negative campaign seed (--seed -1)" "--seed" "${sweep[@]}" --seed -1 --out c.csv
+check "the same key twice in --grid" "controller.chi2" "${sweep[@]}" --grid controller.chi2=100,200 \
+  --grid controller.chi2=300 --out c.csv
+[[ ! -e c.csv ]] || { echo "  FAIL: a refused campaign wrote c.csv" >&2; failed=$((failed + 1)); }
+"${sweep[@]}" --grid controller.chi2=100,200 --seed 1 --out done.csv --jobs 1 >/dev/null 2>&1 ||
+  { echo "  FAIL: the reference campaign did not run" >&2; failed=$((failed + 1)); }
+cp done.csv before.csv
+check "--resume with another --seed" "--resume" "${sweep[@]}" --grid controller.chi2=100,200 --seed 2 --out done.csv \
+  --resume --jobs 1
+check "--resume with another --duration" "--resume" "$svsim" sweep --duration 0.06 --quiet \
+  --grid controller.chi2=100,200 --seed 1 --out done.csv --resume --jobs 1
+cmp -s before.csv done.csv || { echo "  FAIL: a refused --resume changed the campaign file" >&2; failed=$((failed + 1)); }
+
+check "svfc: a control period of 1e10 s" "controller.dt_s" "$svfc" --mode realtime --set controller.dt_s=1e10
+check "svfc: --report into a folder that does not exist" "--report" "$svfc" --mode realtime --report nodir/r.json
+check "svfc: --config names a FIFO" "fifo" "$svfc" --mode realtime --config fifo
+check "svfc: a negative step count (--steps -1)" "--steps" "$svfc" --mode realtime --steps -1
+check "svfc: a hexadecimal number (--grace 0x1)" "--grace" "$svfc" --mode realtime --grace 0x1
+check "svfc: a peer timeout of 100000 s" "--peer-timeout" "$svfc" --mode realtime --peer-timeout 100000
+
+echo "$n bad-input cases, $failed failures"
+[[ $failed -eq 0 ]]
