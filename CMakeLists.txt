@@ -16,6 +16,17 @@ option(SVFC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(SVFC_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ASan + UBSan; the fuzz preset)" OFF)
 
 include(cmake/warnings.cmake)
+# The version and commit the programs report (--version, summary.json): regenerated at every build.
+set(SVFC_BUILD_INFO_DIR ${CMAKE_BINARY_DIR}/generated)
+add_custom_target(svfc_build_info_header
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${SVFC_BUILD_INFO_DIR}/svfc/build_info.hpp
+          -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${SVFC_BUILD_INFO_DIR}/svfc/build_info.hpp
+  COMMENT "svfc/build_info.hpp: version and commit")
+add_library(svfc_build_info INTERFACE)
+target_include_directories(svfc_build_info INTERFACE ${SVFC_BUILD_INFO_DIR})
+add_dependencies(svfc_build_info svfc_build_info_header)
+add_library(svfc::build_info ALIAS svfc_build_info)
 if(SVFC_BUILD_TESTS)
   enable_testing()
 endif()

@@ -50,7 +50,8 @@ svfc_warnings(svsim_runners)
 
 add_library(svsim_app STATIC app/src/commands.cpp)
 target_include_directories(svsim_app PUBLIC app/include)
-target_link_libraries(svsim_app PRIVATE svsim_runners svsim_campaign svsim_config CLI11::CLI11 svfc::lockstep)
+target_link_libraries(svsim_app PRIVATE svsim_runners svsim_campaign svsim_config CLI11::CLI11 svfc::lockstep
+                                        svfc::build_info)
 svfc_warnings(svsim_app)
 
 add_executable(svsim app/src/main.cpp)

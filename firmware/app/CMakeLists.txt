@@ -27,6 +27,6 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_executable(svfc linux/svfc_main.cpp)
   target_link_libraries(svfc PRIVATE svfc::app svfc::config svfc::lockstep svfc_hal_socketcan svfc::can_secured
     svfc::secoc_keyfile CLI11::CLI11
-    nlohmann_json::nlohmann_json)
+    nlohmann_json::nlohmann_json svfc::build_info)
   svfc_warnings(svfc)
 endif()

@@ -138,6 +138,42 @@ std::string file_text(const std::string& path) {
   return ss.str();
 }
 
+// summary.json says where it came from: the program, version and commit, the command line as given, the
+// scenario, profile and actuator model, and every key's value in force (a profile key, a --set key, a
+// default); a run that diverges still writes one, with the time and the message of its end.
+TEST(Cli, TheSummaryCarriesItsProvenanceAndADivergedRunLeavesOne) {
+  const std::string dir = ::testing::TempDir() + "svsim_cli_provenance";
+  std::filesystem::remove_all(dir);
+  const std::vector<std::string> args{"svsim", "run",   "--duration", "0.1",   "--profile", "flyable", "--set",
+                                      "controller.chi2=200", "--out-dir", dir, "--quiet", "--trace",   "none"};
+  ASSERT_EQ(run_cli(args), 0);
+  nlohmann::json js = nlohmann::json::parse(file_text(dir + "/summary.json"));
+  EXPECT_EQ(js["outcome"], "completed");
+  const nlohmann::json& p = js["provenance"];
+  EXPECT_EQ(p["program"], "svsim");
+  EXPECT_FALSE(p["version"].get<std::string>().empty());
+  EXPECT_FALSE(p["commit"].get<std::string>().empty());
+  EXPECT_EQ(p["command_line"].get<std::vector<std::string>>(), args);
+  EXPECT_EQ(p["scenario"], "paper-4.1");
+  EXPECT_EQ(p["profile"], "flyable");
+  EXPECT_EQ(p["actuator"], "ideal");
+  EXPECT_EQ(p["configuration"]["controller.chi2"], "200,200,200") << "the --set key, as svsim keys writes it";
+  EXPECT_EQ(p["configuration"]["allocation.mode"], "constrained") << "a key of the flyable profile";
+  EXPECT_EQ(p["configuration"]["controller.dt_s"], "0.001") << "a default";
+  // The paper's gains with real servos diverge on pitch-sine (docs/flight.md): exit 3 and a summary.
+  const std::string div = ::testing::TempDir() + "svsim_cli_diverged";
+  std::filesystem::remove_all(div);
+  ASSERT_EQ(run_cli({"svsim", "run", "--scenario", "pitch-sine", "--actuator", "servo", "--duration", "3", "--out-dir",
+                     div, "--quiet", "--trace", "none"}),
+            kExitDiverged);
+  js = nlohmann::json::parse(file_text(div + "/summary.json"));
+  EXPECT_EQ(js["outcome"], "diverged");
+  EXPECT_GT(js["t_diverged_s"].get<double>(), 0.0);
+  EXPECT_LE(js["t_diverged_s"].get<double>(), 3.0);
+  EXPECT_NE(js["message"].get<std::string>().find("diverged at t = "), std::string::npos);
+  EXPECT_EQ(js["provenance"]["actuator"], "servo");
+}
+
 TEST(Cli, TraceNoneWritesTheSameSummaryAndNoTrace) {
   // --trace none only drops the per-step text: the summary is computed from the same records, so it must be the
   // same file byte for byte (the in-process summary carries no wall-clock figure).
@@ -151,7 +187,12 @@ TEST(Cli, TraceNoneWritesTheSameSummaryAndNoTrace) {
   EXPECT_FALSE(std::filesystem::exists(without + "/trace.csv"));
   const std::string a = file_text(with + "/summary.json");
   EXPECT_NE(a.find("\"steps\": 2000"), std::string::npos);
-  EXPECT_EQ(file_text(without + "/summary.json"), a);
+  // Every member but the provenance (its command line differs by the --trace option).
+  nlohmann::json ja = nlohmann::json::parse(a), jb = nlohmann::json::parse(file_text(without + "/summary.json"));
+  EXPECT_EQ(ja["provenance"]["command_line"].size() + 2, jb["provenance"]["command_line"].size());
+  ja.erase("provenance");
+  jb.erase("provenance");
+  EXPECT_EQ(ja, jb);
   // A value that is not a trace format is refused (exit 2) before the output folder exists.
   const std::string bad = ::testing::TempDir() + "svsim_cli_trace_bad";
   std::filesystem::remove_all(bad);

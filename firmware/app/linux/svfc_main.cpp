@@ -39,6 +39,7 @@
 
 #include "svfc/app/cli_options.hpp"
 #include "svfc/app/config.hpp"
+#include "svfc/build_info.hpp"
 #include "svfc/app/control_node.hpp"
 #include "svfc/app/lockstep.hpp"
 #include "svfc/app/pacer.hpp"
@@ -448,6 +449,8 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
 
 static int svfc_main(int argc, char** argv) {
   CLI::App app{"svfc: event-triggered sliding-mode attitude controller (firmware application for Linux)"};
+  app.set_version_flag("--version", std::string("svfc ") + svfc::build_info::kVersion + " (commit " +
+                                        svfc::build_info::kCommit + ")");
   Options o;
   bool list_keys = false;
   app.add_option("--can", o.ifname, "CAN interface")->capture_default_str();

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "svfc/app/cli_options.hpp"
+#include "svfc/build_info.hpp"
 #include "svfc/app/lockstep.hpp"
 #include "svsim/campaign/campaign.hpp"
 #include "svsim/config/sim_config.hpp"
@@ -172,6 +173,38 @@ Scenario scenario_of(const RunCommand& rc) {
 }
 
 /// Write the run's outputs; shared by run and hil. `trace_path` is empty under --trace none.
+/// The command line svsim was started with (provenance of every summary.json).
+std::vector<std::string> g_command_line;
+
+/// Where a run's results came from: the program, its version and commit, the command line, the scenario,
+/// profile and actuator model, and every configuration key's value in force (svsim keys).
+nlohmann::json provenance(const RunCommand& rc, const ModelOptions& m, const SimConfig& cfg) {
+  nlohmann::ordered_json keys = nlohmann::ordered_json::object();
+  for (const ConfigKey& k : list_keys()) keys[k.key] = get_setting(cfg, k.key);
+  nlohmann::ordered_json p;
+  p["program"] = "svsim";
+  p["version"] = svfc::build_info::kVersion;
+  p["commit"] = svfc::build_info::kCommit;
+  p["command_line"] = g_command_line;
+  p["scenario"] = rc.scenario;
+  p["profile"] = m.profile.empty() ? "paper" : m.profile;
+  p["actuator"] = m.actuator.empty() ? "ideal" : m.actuator;
+  p["configuration"] = keys;
+  return nlohmann::json(p);
+}
+
+/// A run that diverged still leaves DIR/summary.json: how it ended, when, the state, and its provenance.
+void write_diverged_summary(const RunCommand& rc, const DivergenceError& e, const nlohmann::json& prov) {
+  nlohmann::ordered_json js;
+  js["scenario"] = rc.scenario;
+  js["outcome"] = "diverged";
+  js["t_diverged_s"] = e.t_s;
+  js["message"] = e.what();
+  js["provenance"] = prov;
+  std::ofstream out(rc.out_dir + "/summary.json");
+  out << js.dump(2) << '\n';
+}
+
 void write_outputs(const RunCommand& rc, const RunSummary& s, const std::string& trace_path) {
   const std::string summary_path = rc.out_dir + "/summary.json";
   std::ofstream js(summary_path);
@@ -245,8 +278,17 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
   if (!rc.auth_key.empty()) opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, true);
   make_out_dir(rc.out_dir);
+  const nlohmann::json prov = provenance(rc, m, cfg);
   TraceOutput trace(rc);
-  const RunSummary s = run_closed_loop(cfg, sc, opt, trace.sink());
+  RunSummary s;
+  try {
+    s = run_closed_loop(cfg, sc, opt, trace.sink());
+  } catch (const DivergenceError& e) {
+    write_diverged_summary(rc, e, prov);
+    throw;
+  }
+  s.extra["outcome"] = "completed";
+  s.extra["provenance"] = prov;
   write_outputs(rc, s, trace.path());
   return kExitOk;
 }
@@ -341,8 +383,17 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.
   if (h.opt.rt_priority) (void)enter_realtime_priority();
+  const nlohmann::json prov = provenance(rc, m, cfg);
   TraceOutput trace(rc);
-  const RunSummary s = run_hil(cfg, sc, h.opt, trace.sink());
+  RunSummary s;
+  try {
+    s = run_hil(cfg, sc, h.opt, trace.sink());
+  } catch (const DivergenceError& e) {
+    write_diverged_summary(rc, e, prov);
+    throw;
+  }
+  s.extra["outcome"] = "completed";
+  s.extra["provenance"] = prov;
   write_outputs(rc, s, trace.path());
   return kExitOk;
 }
@@ -456,7 +507,10 @@ int cmd_profiles() {
 
 int svsim_main(int argc, char** argv) {
   CLI::App app{"svsim: 6-DOF supercavitating vehicle simulator (Zhang et al. 2024, J. Mar. Sci. Eng. 12, 865)"};
+  app.set_version_flag("--version", std::string("svsim ") + svfc::build_info::kVersion + " (commit " +
+                                        svfc::build_info::kCommit + ")");
   app.require_subcommand(1);
+  g_command_line.assign(argv, argv + argc);
 
   // open-loop
   CLI::App* ol = app.add_subcommand("open-loop", "Run the plant under a zero-order-hold actuator schedule");
