@@ -132,8 +132,6 @@ template <typename T> class MeasurementConditioner {
   /// The model's body angular acceleration over the coming period (rad/s^2), used by the next update().
   void predict(const Vec3<T>& alpha_body_rad_s2) noexcept { alpha_ = alpha_body_rad_s2; }
 
-  /// The rate correction c (Euler rates, rad/s): minus the estimated rate bias in the Euler frame.
-  [[nodiscard]] const Vec3<T>& rate_correction() const noexcept { return correction_; }
 
   void reset() noexcept {
     started_ = false;

@@ -87,9 +87,6 @@ class SensorNoise {
   /// The sample the sensor reports now, from the true sample of this period (latency, jitter, errors,
   /// quantisation); nothing changes when the config is all zero.
   void apply(SensorSample& s);
-  /// The gyro bias (turn-on plus walk) and the INS's correlated attitude error now, for tests and studies.
-  [[nodiscard]] const std::array<double, 3>& gyro_bias_rad_s() const { return gyro_bias_; }
-  [[nodiscard]] const std::array<double, 3>& attitude_gm_rad() const { return gm_; }
 
  private:
   double gauss();
