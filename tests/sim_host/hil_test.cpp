@@ -412,6 +412,24 @@ TEST(Hil, AFullRateFloodIsSurvivedWithinTheTimeoutsAndCounted) {
             1000);
 }
 
+// The paper's gains with real servos diverge on pitch-sine (docs/flight.md). Over vcan, in lockstep, the run
+// exits 3 with a summary of how it ended, and svfc is told the run has ended (the end message): it does not
+// report a simulator that died. svfc's stderr is this process's, captured here.
+TEST(Hil, ADivergedLockstepRunEndsTheFirmwareCleanlyAndLeavesASummary) {
+  REQUIRE_VCAN();
+  const std::string d = dir("diverged");
+  ::testing::internal::CaptureStderr();
+  const int rc = cli({"svsim", "hil", "--scenario", "pitch-sine", "--actuator", "servo", "--duration", "3",
+                      "--firmware", kFirmware, "--out-dir", d, "--quiet", "--no-candump"});
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  ASSERT_EQ(rc, kExitDiverged) << err;
+  EXPECT_EQ(err.find("the simulator died"), std::string::npos) << err;
+  EXPECT_NE(err.find("simulation diverged at t = "), std::string::npos) << err;
+  const nlohmann::json js = load(d + "/summary.json");
+  EXPECT_EQ(js["outcome"], "diverged");
+  EXPECT_GT(js["t_diverged_s"].get<double>(), 0.0);
+}
+
 TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {
   REQUIRE_VCAN();
   // A large trigger threshold makes the firmware silent after t = 0: the keepalive must carry the held

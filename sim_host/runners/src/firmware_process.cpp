@@ -51,7 +51,13 @@ FirmwareProcess::FirmwareProcess(std::vector<std::string> args, bool lockstep) :
 }
 
 FirmwareProcess::~FirmwareProcess() {
-  if (sync_ >= 0) ::close(sync_);
+  // A session that ends early (the plant diverged, the bus failed) still ends the run for svfc (lockstep: the
+  // end message), so that svfc reports an ended run, not a simulator that died.
+  if (sync_ >= 0) {
+    const svfc::app::LockstepEnd end;
+    (void)::send(sync_, &end, sizeof end, MSG_NOSIGNAL | MSG_DONTWAIT);
+    ::close(sync_);
+  }
   if (pid_ > 0) {
     ::kill(pid_, SIGTERM);
     (void)wait_exit(5.0);
