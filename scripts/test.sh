@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Runs every test: installs what is missing, then for each preset its workflow preset (CMakePresets.json:
 # configure, build with warnings as errors, test with the preset's label filter):
-#   host-asan               unit and closed-loop tests under AddressSanitizer + UBSan (-O2, assertions on)
+#   host-asan               unit and closed-loop tests under AddressSanitizer + UBSan (-O1 -g1, assertions on)
 #   fuzz                    the libFuzzer targets (clang), each 5 s from its seed corpus
 #   host-release            builds the benchmarks, svsim and svfc and runs every test but hil optimised (the
 #                           allocation-counting suites among them); clang-tidy on firmware/, hal/ and
