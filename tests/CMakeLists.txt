@@ -103,12 +103,13 @@ svfc_test(hal_socketcan_unit_tests LABEL unit
 # Host-in-the-loop over real vcan: label hil, run inside the VM by scripts/test.sh.
 svfc_test(hil_tests LABEL hil
   SOURCES sim_host/hil_test.cpp hal/socketcan_test.cpp
-  LIBS svsim_app svfc_hal_socketcan)
+  LIBS svsim_app svfc_hal_socketcan svfc_can_protocol)
 target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>")
 add_dependencies(hil_tests svfc)
 
 svfc_test(firmware_app_tests LABEL unit
-  SOURCES firmware/control_node_test.cpp firmware/control_node_modes_test.cpp firmware/pacer_test.cpp
+  SOURCES firmware/control_node_test.cpp firmware/control_node_modes_test.cpp firmware/coasting_test.cpp
+          firmware/pacer_test.cpp
   LIBS svfc::app svfc_hal_inprocess)
 target_include_directories(firmware_app_tests PRIVATE support)
 

@@ -47,13 +47,7 @@ core::ControllerConfig quiet_trigger() {
   return cfg;
 }
 
-/// One step with a fresh sample stamped at k.
-StepOutcome step_with_sample(ControlNode<double>& node, Rig& rig, std::uint64_t k, double phi = 0.001) {
-  rig.send_sample(phi);
-  EXPECT_TRUE(node.poll_bus()) << k;
-  node.stamp_sample(k);
-  return node.step(k);
-}
+using test::step_with_sample;
 
 // Keepalive every keepalive_steps of silence after the last command (k - last >= 10): with one event at k = 0
 // and keepalive_steps = 10, keepalives go out at exactly k = 10, 20, ..., 90; status frames (status_steps = 25)
@@ -580,10 +574,13 @@ TEST(ControlNodeModes, AnIdealActuatorInAMixedSetOfLagsIsNotPinned) {
 }
 
 TEST(ControlNodeModes, ModeNamesAreTheOnesTheReportsPrint) {
-  // FC_STATUS.NodeMode's value table in hal/can/svfc.dbc (0 normal, 1 degraded, 2 failsafe) and svfc's messages.
+  // FC_STATUS.NodeMode's value table in hal/can/svfc.dbc (0 normal, 1 degraded, 2 failsafe, 3 coasting) and
+  // svfc's messages.
   EXPECT_STREQ(to_string(Mode::normal), "normal");
   EXPECT_STREQ(to_string(Mode::degraded), "degraded");
   EXPECT_STREQ(to_string(Mode::failsafe), "failsafe");
+  EXPECT_STREQ(to_string(Mode::coasting), "coasting");
+  EXPECT_EQ(static_cast<int>(Mode::coasting), 3);
   EXPECT_STREQ(to_string(static_cast<Mode>(7)), "unknown");
 }
 

@@ -98,6 +98,7 @@ bool configure(Input& in, cfg::FirmwareConfig& fc) {
     sets.push_back("node.status_ms=" + std::to_string(1U + in.u8()));
     sets.push_back("node.sensor_timeout_ms=" + std::to_string(timeout));
     sets.push_back("node.failsafe_ms=" + std::to_string(timeout + in.u8()));
+    sets.push_back("node.coast_ms=" + std::to_string(in.u8() % 64U));  // 0: off
   }
   if ((sel & 0x20U) != 0) {
     sets.push_back(std::string("trigger.enabled=") + (in.flag() ? "on" : "off"));
@@ -476,7 +477,9 @@ template <typename T> class Run {
         FUZZ_CHECK(((st.mode & can::kModeTriggerEnabled) != 0) == fc_.controller.trigger_enabled, at + ": trigger bit");
         FUZZ_CHECK(((st.mode & can::kModeSampleStale) != 0) == (out.status == Status::sample_stale),
                    at + ": stale bit");
-        FUZZ_CHECK(((st.mode & can::kModeHolding) != 0) == (out.status != Status::ok), at + ": holding bit");
+        FUZZ_CHECK(((st.mode & can::kModeHolding) != 0) ==
+                       (out.status != Status::ok && out.mode != svfc::app::Mode::coasting),
+                   at + ": holding bit");
         FUZZ_CHECK(st.rx_rejected == (total > 0xFFFFU ? 0xFFFFU : total), at + ": FC_STATUS rejected frames");
         FUZZ_CHECK(st.events == (node_.counters().events & 0xFFFFU), at + ": FC_STATUS events");
         FUZZ_CHECK(((st.mode & can::kModeIntrusion) != 0) == model_.intrusion, at + ": intrusion bit");
@@ -488,7 +491,11 @@ template <typename T> class Run {
     FUZZ_CHECK(actuator == out.actuator_frames && (status != 0) == out.status_frame && status <= 1,
                at + ": the outcome does not count the frames sent");
     FUZZ_CHECK(out.keepalive == (keepalive != 0) || (out.keepalive && !tx_ok), at + ": keepalive flag");
-    FUZZ_CHECK(!out.event || out.status == Status::ok, at + ": an event on a refused sample");
+    FUZZ_CHECK(!out.event || out.status == Status::ok || out.mode == svfc::app::Mode::coasting,
+               at + ": an event on a refused sample");
+    if (out.mode == svfc::app::Mode::coasting) {
+      FUZZ_CHECK(nc_.coast_steps != 0 && out.status == Status::sample_stale, at + ": coasting while it is off");
+    }
     FUZZ_CHECK(out.mode == node_.mode(), at + ": mode");
     if (out.status == Status::failsafe) FUZZ_CHECK(out.mode == svfc::app::Mode::failsafe, at);
     if (out.mode == svfc::app::Mode::failsafe && out.status != Status::failsafe) {

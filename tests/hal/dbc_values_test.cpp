@@ -68,7 +68,7 @@ TEST(DbcValues, ModeSignalsSitOnTheProtocolsBits) {
   }
   EXPECT_EQ(can::kModeNodeShift, static_cast<unsigned>(__builtin_ctz(can::kModeNodeMask)));
   const std::map<int, std::string> modes = value_table(text, "NodeMode");
-  EXPECT_EQ(modes, (std::map<int, std::string>{{0, "normal"}, {1, "degraded"}, {2, "failsafe"}}));
+  EXPECT_EQ(modes, (std::map<int, std::string>{{0, "normal"}, {1, "degraded"}, {2, "failsafe"}, {3, "coasting"}}));
 }
 
 }  // namespace

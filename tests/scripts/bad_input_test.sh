@@ -50,6 +50,11 @@ check "--config names a FIFO" "fifo" "${run[@]}" --config fifo
 check "--config names a directory" "adir" "${run[@]}" --config adir
 check "--scenario names a FIFO" "fifo" "${run[@]}" --scenario ./fifo
 check "a hexadecimal key value (--set controller.chi2=0x10)" "controller.chi2" "${run[@]}" --set controller.chi2=0x10
+check "a negative coasting time (--set node.coast_ms=-1)" "node.coast_ms" "${run[@]}" --set node.coast_ms=-1
+check "a coasting time of 2^31 periods and more (--set node.coast_ms=3e9)" "node.coast_ms" "${run[@]}" \
+    --set node.coast_ms=3e9
+check "a re-entry faster than half the control rate (--set controller.reentry_rad_s=600)" "controller.reentry_rad_s" \
+    "${run[@]}" --set controller.reentry_rad_s=600
 
 hil=("$svsim" hil --out-dir out --duration 0.01 --quiet)
 check "a negative seed (--fault-seed -1)" "--fault-seed" "${hil[@]}" --fault-seed -1

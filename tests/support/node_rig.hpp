@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The bench the ControlNode tests share: an in-process medium with the firmware's bus and the simulator's,
 // the emulated sensor node's complete samples (three frames with one alive counter, or one CAN FD frame), the actuator
-// nodes' position reports (each actuator's own counter), and the frames the firmware sent. Header-only.
+// nodes' position reports (each actuator's own counter), the frames the firmware sent, and one node step on a
+// fresh sample. Header-only.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "svfc/app/control_node.hpp"
 #include "svfc/hal/can/protocol.hpp"
 #include "svfc/hal/inprocess_bus.hpp"
 
@@ -58,5 +60,14 @@ struct NodeRig {
     return out;
   }
 };
+
+/// One step of `node` with a fresh sample (phi) sent on `rig` and stamped at k.
+inline app::StepOutcome step_with_sample(app::ControlNode<double>& node, NodeRig& rig, std::uint64_t k,
+                                         double phi = 0.001) {
+  rig.send_sample(phi);
+  EXPECT_TRUE(node.poll_bus()) << k;
+  node.stamp_sample(k);
+  return node.step(k);
+}
 
 }  // namespace svfc::test

@@ -237,6 +237,7 @@ void write_summary_json(std::ostream& out, const RunSummary& s) {
   js["observer_rms_error_after_1s"] = s.observer_known ? json_array(s.observer_rms_error_after_1s) : nlohmann::json();
   js["max_abs_actuator_rad"] = json_array(s.max_abs_actuator_rad);
   js["held_steps"] = s.held_steps;
+  js["coasting_steps"] = s.coasting_steps;
   js["rms_error_flyable_after_1s"] = json_array(s.rms_error_flyable_after_1s);
   js["final_window_s"] = s.final_window_s;
   js["max_error_final_window"] = json_array(s.max_error_final_window);
@@ -291,6 +292,7 @@ void print_summary_table(std::ostream& out, const RunSummary& s) {
     out << " of steps\n";
   }
   for (const auto& [k, v] : s.held_steps) out << "  held steps (" << k << ")  " << v << '\n';
+  if (s.coasting_steps != 0) out << "  steps flown on the prediction (coasting)  " << s.coasting_steps << '\n';
   out.flags(flags);
   out << s.extra_text;
 }

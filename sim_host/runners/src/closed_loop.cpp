@@ -220,7 +220,11 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
     }
     exchange_sync(static_cast<std::uint64_t>(k) * static_cast<std::uint64_t>(std::llround(loop.dt() * 1e6)));
     nodes.tick(t);
-    if (out.status != svfc::Status::ok) summary.count_status(svfc::to_string(out.status));
+    if (out.mode == svfc::app::Mode::coasting) {
+      summary.count_coasting();
+    } else if (out.status != svfc::Status::ok) {
+      summary.count_status(svfc::to_string(out.status));
+    }
     StepRecord rec = loop.record(t, true_reference.at(t).x1d_rad);
     copy_controller_fields(node.last_result(), rec);
     rec.u_cmd_rad = nodes.command_rad();

@@ -447,7 +447,11 @@ class HilSession {
       for (int i = 0; i < 5; ++i) rec.u_demand_rad(i) = ack->u_demand[i];
       for (int i = 0; i < 4; ++i) rec.achieved(i) = ack->achieved[i];
       rec.flyable_reference_rad = Vec3(ack->x1r[0], ack->x1r[1], ack->x1r[2]);
-      if (ack->status != 0) summary_.count_status(svfc::to_string(static_cast<svfc::Status>(ack->status)));
+      if (ack->mode == static_cast<std::uint8_t>(svfc::app::Mode::coasting)) {
+        summary_.count_coasting();
+      } else if (ack->status != 0) {
+        summary_.count_status(svfc::to_string(static_cast<svfc::Status>(ack->status)));
+      }
     }
     rec.u_cmd_rad = nodes_.command_rad();
     rec.event = event;

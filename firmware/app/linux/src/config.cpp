@@ -442,6 +442,10 @@ Registry<C> build_firmware_registry() {
                         SVFC_REF(controller.limits.lag_s), non_negative()));
   r.add(number_key<C>("controller.lag_target_s", "lag compensation: the effective servo lag sought (0: off)",
                       SVFC_REF(controller.lag_target_s), non_negative()));
+  r.add(number_key<C>("controller.reentry_rad_s",
+                      "after coasting, the revealed error leaves the reference at this natural frequency (0: a step; "
+                      "at most 0.5 / controller.dt_s)",
+                      SVFC_REF(controller.reentry_rad_s), non_negative()));
   r.add(flag_key<C>("controller.slew_guard", "keep |u_c - u_hat| <= slew x lag (the servo out of its slew limit)",
                     SVFC_REF(controller.slew_guard)));
   r.add(flag_key<C>("heave.enabled", "heave law: carry the weight and turn the path (constrained allocation)",
@@ -560,6 +564,9 @@ Registry<C> build_firmware_registry() {
                       SVFC_REF(node.sensor_timeout_ms), positive()));
   r.add(number_key<C>("node.failsafe_ms", "degraded this long: failsafe (safe command once, then no commands)",
                       SVFC_REF(node.failsafe_ms), positive()));
+  r.add(number_key<C>("node.coast_ms",
+                      "longest flight on the controller's own prediction while samples are missing; 0: off",
+                      SVFC_REF(node.coast_ms), non_negative()));
   r.add(array_key<C, 5>("node.safe_command_rad", "command sent on entering failsafe: cavitator, fins 1-4",
                         SVFC_REF(node.safe_command_rad), {-32.0, 32.0, true, true}));
   r.add({"node.deadband_lsb",
@@ -657,6 +664,7 @@ app::NodeConfig node_config(const FirmwareConfig& c) {
   n.status_steps = steps(c.node.status_ms);
   n.sensor_timeout_steps = steps(c.node.sensor_timeout_ms);
   n.failsafe_steps = steps(c.node.failsafe_ms);
+  n.coast_steps = c.node.coast_ms > 0.0 ? steps(c.node.coast_ms) : 0U;
   n.safe_command_rad = c.node.safe_command_rad;
   n.deadband_lsb = static_cast<std::uint32_t>(c.node.deadband_lsb);
   n.use_feedback = c.node.actuator_feedback;
@@ -686,7 +694,7 @@ std::optional<Error> check(const FirmwareConfig& c) {
   for (const auto& [key, ms] :
        {std::pair{"node.keepalive_ms", c.node.keepalive_ms}, std::pair{"node.status_ms", c.node.status_ms},
         std::pair{"node.sensor_timeout_ms", c.node.sensor_timeout_ms},
-        std::pair{"node.failsafe_ms", c.node.failsafe_ms}}) {
+        std::pair{"node.failsafe_ms", c.node.failsafe_ms}, std::pair{"node.coast_ms", c.node.coast_ms}}) {
     if (ms * 1e-3 / c.controller.dt_s > 2147483647.0) {
       return Error{key, "is more than 2^31 control periods", {}};
     }

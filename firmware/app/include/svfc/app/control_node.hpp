@@ -12,8 +12,13 @@
 //
 // Modes (reported in FC_STATUS.Mode and StepOutcome::mode), the failsafe behaviour:
 //   normal    a fresh sample and a controller that accepted it: commands flow as above.
-//   degraded  no fresh sample (older than sensor_timeout_steps, Status::sample_stale) or a controller that
-//             refused the sample (its status): the last command is held and kept alive.
+//   coasting  (coast_steps > 0) no new sample this step, the last one at most coast_steps old, after a step
+//             the controller accepted: the controller steps on its own model's prediction instead
+//             (Controller::coast, docs/model.md 5.7) and commands flow as in normal (Status::sample_stale in
+//             the outcome, FC_STATUS's SampleStale bit set and CommandHeld clear). Failsafe waits for it.
+//   degraded  no fresh sample (older than sensor_timeout_steps, or than coast_steps when coasting is on;
+//             Status::sample_stale) or a controller that refused the sample (its status): the last command
+//             is held and kept alive.
 //   failsafe  degraded for failsafe_steps in a row (or no valid sample since start-up for that long): the
 //             node sends the configured safe command once (Status::failsafe; clamped to the travel, like
 //             every command), then sends no command and no keepalive at all, so the actuators' own
@@ -50,7 +55,7 @@
 
 namespace svfc::app {
 
-enum class Mode : std::uint8_t { normal = 0, degraded = 1, failsafe = 2 };
+enum class Mode : std::uint8_t { normal = 0, degraded = 1, failsafe = 2, coasting = 3 };
 
 [[nodiscard]] constexpr const char* to_string(Mode m) noexcept {
   switch (m) {
@@ -60,6 +65,8 @@ enum class Mode : std::uint8_t { normal = 0, degraded = 1, failsafe = 2 };
       return "degraded";
     case Mode::failsafe:
       return "failsafe";
+    case Mode::coasting:
+      return "coasting";
   }
   return "unknown";
 }
@@ -71,6 +78,10 @@ struct NodeConfig {
   std::uint32_t status_steps = 100;         ///< Status frame period (100 ms at 1 kHz).
   std::uint32_t sensor_timeout_steps = 20;  ///< Older samples are not used; the command is held (degraded).
   std::uint32_t failsafe_steps = 100;       ///< Degraded this long: failsafe (100 ms at 1 kHz).
+  /// Longest flight on the controller's prediction (coasting), in steps since the last sample; 0: off (a step
+  /// without a new sample re-uses the last one for sensor_timeout_steps, then holds). A constrained-flash build
+  /// (core::kConstrainedFlash) has no coasting: config_status() refuses a non-zero value there.
+  std::uint32_t coast_steps = 0;
   /// On an event, an actuator gets a frame only when its quantised command (LSB of ACT_CMD, 1e-5 rad) differs
   /// from the last one sent to it by at least this many LSB; 0 sends every actuator on every event.
   std::uint32_t deadband_lsb = 1;
@@ -102,6 +113,8 @@ struct NodeCounters {
   std::uint64_t steps = 0, events = 0, actuator_frames = 0, keepalive_frames = 0, status_frames = 0;
   std::uint64_t samples = 0, stale_steps = 0, held_steps = 0, tx_failures = 0;
   std::uint64_t degraded_steps = 0, failsafe_steps = 0, failsafe_entries = 0, recoveries = 0;
+  /// Steps flown on the prediction, and the outages that started one.
+  std::uint64_t coast_steps = 0, coast_entries = 0;
   /// Command frames (events and safe commands) and keepalive frames sent, per actuator (0 cavitator, 1-4 fins).
   std::array<std::uint64_t, hal::can::kActuatorCount> command_frames_by_actuator{}, keepalive_frames_by_actuator{};
   /// Event frames not sent because the actuator's quantised command moved by less than deadband_lsb.
@@ -146,9 +159,12 @@ template <typename T> class ControlNode {
 
   /// Follow a reference table (see ReferenceGenerator::set_table); the storage must outlive the node.
   void set_reference_table(const core::ReferenceRow* rows, std::size_t n) noexcept { reference_.set_table(rows, n); }
-  /// The controller's, or invalid_config for a response a constrained-flash build leaves out (reassert).
+  /// The controller's, or invalid_config for what a constrained-flash build leaves out (spoof_response
+  /// reassert, coasting).
   [[nodiscard]] Status config_status() const noexcept {
-    if (core::kConstrainedFlash && node_.spoof_response != SpoofResponse::alarm) return Status::invalid_config;
+    if (core::kConstrainedFlash && (node_.spoof_response != SpoofResponse::alarm || node_.coast_steps != 0)) {
+      return Status::invalid_config;
+    }
     return controller_.config_status();
   }
 
@@ -229,9 +245,30 @@ template <typename T> class ControlNode {
     attempted_ = 0;
     deadline_us_ = tx_deadline_us;
     ++counters_.steps;
-    const bool fresh = have_sample_ && k - sample_step_ <= node_.sensor_timeout_steps;
+    const bool renewed = new_sample_;
+    new_sample_ = false;
+    const bool coasting_on = !core::kConstrainedFlash && node_.coast_steps != 0;
+    const bool fresh =
+        have_sample_ && (coasting_on ? renewed : k - sample_step_ <= node_.sensor_timeout_steps);
     bool good = false;
-    if (!fresh) {
+    bool coasted = false;
+    if (!fresh && coasting_on && have_good_ && mode_ != Mode::failsafe && k - sample_step_ <= node_.coast_steps) {
+      const double t_ref_s = static_cast<double>(k >= origin_step_ ? k - origin_step_ : 0U) * dt_s_;
+      const core::StepResult<T>& r = controller_.coast(reference_.at(t_ref_s));
+      coasted = r.status == Status::ok;
+      out.status = coasted ? Status::sample_stale : r.status;
+      if (coasted) {
+        if (mode_ != Mode::coasting) ++counters_.coast_entries;
+        ++counters_.coast_steps;
+        if (r.send) {
+          out.event = r.event;
+          if (r.event) ++counters_.events;
+          send_command(r.u_rad, !trigger_enabled_ || force_all_, k, out);
+        }
+      } else {
+        ++counters_.stale_steps;
+      }
+    } else if (!fresh) {
       out.status = Status::sample_stale;
       ++counters_.stale_steps;
     } else {
@@ -254,7 +291,9 @@ template <typename T> class ControlNode {
         send_command(r.u_rad, !trigger_enabled_ || force_all_, k, out);
       }
     }
-    if (good) {
+    if (coasted) {
+      mode_ = Mode::coasting;
+    } else if (good) {
       if (mode_ == Mode::failsafe) ++counters_.recoveries;
       mode_ = Mode::normal;
       last_good_step_ = k;
@@ -399,6 +438,7 @@ template <typename T> class ControlNode {
     sample_.w_body_m_s = T(vel_.w_m_s);
     sample_seq_ = att_.sample_seq;
     have_sample_ = true;
+    new_sample_ = true;
     got_[0] = got_[1] = got_[2] = false;
     ++counters_.samples;
   }
@@ -489,7 +529,9 @@ template <typename T> class ControlNode {
     st.mode = static_cast<std::uint8_t>((static_cast<unsigned>(mode_) << hal::can::kModeNodeShift) |
                                         (trigger_enabled_ ? hal::can::kModeTriggerEnabled : 0U) |
                                         (last_status_ == Status::sample_stale ? hal::can::kModeSampleStale : 0U) |
-                                        (last_status_ != Status::ok ? hal::can::kModeHolding : 0U) |
+                                        (last_status_ != Status::ok && mode_ != Mode::coasting
+                                             ? hal::can::kModeHolding
+                                             : 0U) |
                                         (intrusion_ ? hal::can::kModeIntrusion : 0U));
     st.events = static_cast<std::uint16_t>(counters_.events & 0xFFFFU);
     const std::uint32_t rej = counters_.rejects.total() + (extra_rejects_ != nullptr ? extra_rejects_->total() : 0U);
@@ -530,6 +572,7 @@ template <typename T> class ControlNode {
   core::Measurement<T> sample_{};
   std::uint16_t sample_seq_ = 0;
   bool have_sample_ = false;
+  bool new_sample_ = false;  ///< A sample completed since the last step().
   std::uint64_t sample_step_ = 0;
   std::uint64_t origin_step_ = 0;  ///< set_reference_origin().
 

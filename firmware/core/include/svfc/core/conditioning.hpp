@@ -132,6 +132,18 @@ template <typename T> class MeasurementConditioner {
   /// The model's body angular acceleration over the coming period (rad/s^2), used by the next update().
   void predict(const Vec3<T>& alpha_body_rad_s2) noexcept { alpha_ = alpha_body_rad_s2; }
 
+  /// A period without a sample (Controller::coast): the filters take the controller's prediction m as their
+  /// state (m's rates are bias-corrected, as conditioned() returns them), so that the next update() starts
+  /// from it. Before the first update() it does nothing. O(1).
+  void coast(const Measurement<T>& m) noexcept {
+    if (!started_) return;
+    att_ = m.euler_rad;
+    const model::EulerTrig<T> trig = model::EulerTrig<T>::of(att_.x(), att_.y());
+    rate_ = m.omega_body_rad_s - model::euler_rate_matrix_inverse(trig) * correction_;
+    v_ = m.v_body_m_s;
+    w_ = m.w_body_m_s;
+  }
+
 
   void reset() noexcept {
     started_ = false;
@@ -175,6 +187,7 @@ template <typename T> class NoConditioner {
   [[nodiscard]] static constexpr bool active() noexcept { return false; }
   [[nodiscard]] Measurement<T> update(const Measurement<T>& y) noexcept { return y; }
   void predict(const Vec3<T>& /*alpha_body_rad_s2*/) noexcept {}
+  void coast(const Measurement<T>& /*m*/) noexcept {}
   void reset() noexcept {}
 };
 

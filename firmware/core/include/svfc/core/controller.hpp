@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "svfc/core/allocation.hpp"
 #include "svfc/core/command_trigger.hpp"
@@ -42,6 +43,7 @@
 #include "svfc/core/trigger.hpp"
 #include "svfc/model/hydrodynamics.hpp"
 #include "svfc/model/kinematics.hpp"
+#include "svfc/model/rigid_body.hpp"
 #include "svfc/status.hpp"
 
 namespace svfc::core {
@@ -63,6 +65,18 @@ template <typename T> struct StepResult {
   Vec3<T> x1r_rad = Vec3<T>::Zero();        ///< The reference the law tracked (governed, when governors are on).
   T heave_m_s2 = T(0);                      ///< The heave demand (constrained allocation with heave).
 };
+
+/// What coast() and the re-entry keep (Controller::coast, Controller::reentered).
+template <typename T> struct CoastState {
+  T speed = T(0), mass_kg = T(0), gravity_m_s2 = T(0), reentry_w = T(0);
+  Measurement<T> last_seen{};  ///< What the last accepted step's law saw (coast() predicts from it).
+  bool seen = false, coasting = false, reentry_on = false, offsetting = false;
+  bool coasted = false;  ///< The last accepted step was a coast() step.
+  Vec3<T> offset = Vec3<T>::Zero(), offset_rate = Vec3<T>::Zero();
+  Reference<T> ref{};
+};
+/// What a constrained-flash build keeps in its place: nothing.
+struct NoCoastState {};
 
 template <typename T> class Controller {
  public:
@@ -94,6 +108,13 @@ template <typename T> class Controller {
         heave_(cfg.heave, cfg.vehicle.speed_m_s, cfg.vehicle.gravity_m_s2, cfg.vehicle.cavitator_arm_m, cfg.dt_s),
         conditioner_(cfg.sensing, cfg.dt_s),
         first_hold_(cfg) {
+    if constexpr (!kConstrainedFlash) {
+      cs_.speed = T(cfg.vehicle.speed_m_s);
+      cs_.mass_kg = T(cfg.vehicle.mass_kg);
+      cs_.gravity_m_s2 = T(cfg.vehicle.gravity_m_s2);
+      cs_.reentry_on = cfg.reentry_rad_s > 0.0;
+      cs_.reentry_w = T(cfg.reentry_rad_s);
+    }
     if (cfg_status_ == Status::ok && !allocator_.full_rank()) cfg_status_ = Status::invalid_config;
     if (cfg_status_ == Status::ok && constrained_ && !constrained_allocator_.full_rank())
       cfg_status_ = Status::invalid_config;
@@ -142,7 +163,14 @@ template <typename T> class Controller {
                    zero_if_finite(ref_in.x1d_dot_rad_s) + zero_if_finite(ref_in.x1d_ddot_rad_s2);
     if (!(zero == T(0))) return finish(Status::non_finite_measurement);
     if constexpr (!kConstrainedFlash) {
-      if (conditioner_.active()) condition(sample);
+      if (conditioner_.active()) {
+        if (cs_.coasting) {
+          conditioner_.coast(sample);
+          conditioned_ = sample;
+        } else {
+          condition(sample);
+        }
+      }
     }
     const Measurement<T>& m = conditioner_.active() ? conditioned_ : sample;
     const model::EulerTrig<T> trig = model::EulerTrig<T>::of(m.euler_rad.x(), m.euler_rad.y());
@@ -154,13 +182,23 @@ template <typename T> class Controller {
     const Mat3<T> h_dot = model::euler_rate_matrix_derivative(trig, x1_dot.x(), x1_dot.y());
     T pitch_share = T(1);
     if (governor_.active()) pitch_share = govern(ref_in, m);
-    const Reference<T>& ref = governor_.active() ? governed_ : ref_in;
+    const Reference<T>& ref = reentry_active() ? reentered(governor_.active() ? governed_ : ref_in, m)
+                              : governor_.active()    ? governed_
+                                                      : ref_in;
     const Vec3<T> e1 = wrap(m.euler_rad - ref.x1d_rad);
     const Vec3<T> e2 = x1_dot - ref.x1d_dot_rad_s;
     const Vec3<T> f =
         h * (plane_acceleration(m) + model_.gyroscopic_acceleration(x2)) + h_dot * x2 - ref.x1d_ddot_rad_s2;
 
     if (!observer_ready_) observer_.reset(e2);
+    if constexpr (!kConstrainedFlash) {
+      // A coast() step, and the first sample after coasting: z1 takes e2 (Observer::hold), so that neither
+      // the prediction nor its error at the return is an innovation of the observer's high-gain first stage
+      // (its z2 kick would be a disturbance of its own); z2 and z3 are held while coasting (the observer is
+      // not stepped, below) and learn again from the first sample on.
+      if (cs_.coasted || cs_.coasting) observer_.hold(e2);
+      cs_.coasted = cs_.coasting;
+    }
     const SlidingModeOutput<T> law = law_.compute(e1, e2, f, observer_.z2());
     if (!all_finite(law.tau)) return finish(Status::non_finite_output);
     if (m.deflection_valid != 0) {
@@ -191,14 +229,45 @@ template <typename T> class Controller {
     out.e1_rad = e1;
     out.x1r_rad = ref.x1d_rad;
     if (observe_applied_) observed_input_ = applied_acceleration(h, out);
-    observer_.step(e2, observe_applied_ ? observed_input_ : out.eta, f, dt_);
+    if (!coasting()) observer_.step(e2, observe_applied_ ? observed_input_ : out.eta, f, dt_);
     observer_ready_ = true;
     if (!ideal_servos_) servo_.advance(out.u_rad);
     if constexpr (!kConstrainedFlash) {
       if (conditioner_.active()) conditioner_.predict(predicted_acceleration(m, trig));
+      cs_.last_seen = m;
+      cs_.seen = true;
     }
     if (since_send_ < kMaxPeriods) ++since_send_;
     return finish(Status::ok);
+  }
+
+  /// One control step without a sample (a sensor outage, docs/model.md 5.7 "Coasting"): the state the last
+  /// step saw (the conditioned measurement, or the sample) is advanced by one period on the firmware's own
+  /// 6-DOF model (model/rigid_body.hpp, one RK4 step) with the deflection in force (the servo model's, or the
+  /// command) and the observer's disturbance estimate held as a body acceleration (H^-1 z2), and step() runs
+  /// on that prediction as on a sample: the law, the allocation, the trigger and the servo model as usual,
+  /// the observer holding its estimate (not stepped; Observer::hold), the conditioning bypassed (its state set to the
+  /// prediction, so the first sample after the outage is its innovation). Repeated calls integrate from the previous prediction. Before any accepted
+  /// step, or in a constrained-flash build, it only holds (Status::sample_stale). The prediction's error grows
+  /// with the outage (the model's error, the disturbance's change): the caller bounds how long it coasts
+  /// (NodeConfig::coast_steps). Cost: four 6-DOF derivatives (sin/cos, tan, planing) and one step().
+  [[nodiscard]] const StepResult<T>& coast(const Reference<T>& ref) noexcept {
+    if constexpr (kConstrainedFlash) {
+      held_.event = false;
+      held_.send = false;
+      return finish(Status::sample_stale);
+    } else {
+      if (!cs_.seen || cfg_status_ != Status::ok) {
+        held_.event = false;
+        held_.send = false;
+        return finish(cfg_status_ != Status::ok ? cfg_status_ : Status::sample_stale);
+      }
+      const Measurement<T> predicted = prediction();
+      cs_.coasting = true;
+      const StepResult<T>& r = step(predicted, ref);
+      cs_.coasting = false;
+      return r;
+    }
   }
 
   /// Forget the observer, trigger, servo-model and held-command state: the next step() starts like the first
@@ -212,6 +281,11 @@ template <typename T> class Controller {
     servo_.reset();
     governor_.reset();
     heave_.reset();
+    if constexpr (!kConstrainedFlash) {
+      cs_.seen = false;
+      cs_.coasted = false;
+      cs_.offsetting = false;
+    }
     sent_once_ = false;  // the next command slews from neutral (held_ is zero now)
     since_send_ = 0;
     held_ = StepResult<T>{};
@@ -265,6 +339,94 @@ template <typename T> class Controller {
     return plane_acceleration(m) + model_.gyroscopic_acceleration(m.omega_body_rad_s) +
            deflection_acceleration(ideal_servos_ ? held_.u_rad : servo_.deflection_rad()) +
            model::euler_rate_matrix_inverse(trig) * observer_.z2();
+  }
+
+  /// last_seen_ advanced by one period (coast()): one RK4 step of the 6-DOF model with the deflection in force
+  /// and the disturbance estimate held; the Euler angles wrapped, the deflections not measured.
+  [[gnu::noinline]] Measurement<T> prediction() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return Measurement<T>{};
+    } else {
+    const Measurement<T>& m = cs_.last_seen;
+    model::State12<T> x = model::State12<T>::Zero();
+    x.template segment<3>(model::kPhi) = m.euler_rad;
+    x(model::kU) = cs_.speed;
+    x(model::kV) = m.v_body_m_s;
+    x(model::kW) = m.w_body_m_s;
+    x.template segment<3>(model::kP) = m.omega_body_rad_s;
+    const model::EulerTrig<T> trig = model::EulerTrig<T>::of(m.euler_rad.x(), m.euler_rad.y());
+    const Vec3<T> mf = model::euler_rate_matrix_inverse(trig) * observer_.z2();
+    const model::DeflectionLoads<T> d = model_.deflection_loads(ideal_servos_ ? held_.u_rad : servo_.deflection_rad());
+    const auto f = [&](const model::State12<T>& s) {
+      return model::rigid_body_derivative(model_, cs_.mass_kg, cs_.gravity_m_s2, false, s, d, mf);
+    };
+    const model::State12<T> k1 = f(x);
+    const model::State12<T> k2 = f(x + (dt_ / T(2)) * k1);
+    const model::State12<T> k3 = f(x + (dt_ / T(2)) * k2);
+    const model::State12<T> k4 = f(x + dt_ * k3);
+    const model::State12<T> next = x + (dt_ / T(6)) * (k1 + T(2) * k2 + T(2) * k3 + k4);
+    Measurement<T> p;
+    p.euler_rad = wrap(Vec3<T>(next.template segment<3>(model::kPhi)));
+    p.omega_body_rad_s = next.template segment<3>(model::kP);
+    p.v_body_m_s = next(model::kV);
+    p.w_body_m_s = next(model::kW);
+    return p;
+    }
+  }
+
+  /// A coast() step in progress (never, in a constrained-flash build).
+  [[nodiscard]] bool coasting() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return false;
+    } else {
+      return cs_.coasting;
+    }
+  }
+
+  [[nodiscard]] bool reentry_active() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return false;
+    } else {
+      return cs_.reentry_on;
+    }
+  }
+
+  /// The law's reference after coasting (cfg.reentry_rad_s > 0): at the first sample, what it reveals the
+  /// prediction got wrong (the sample's attitude and Euler rates against the prediction for this step: o, o')
+  /// becomes an offset of the reference, so the law starts from the error it would have had with a right
+  /// prediction; the offset then returns to 0 as a critically damped second order of natural frequency w
+  /// (o'' = -2 w o' - w^2 o, forward Euler), its acceleration fed forward. Bumpless: the law never sees the
+  /// prediction's error as a step (which the tail-only yaw cannot follow), only as a reference it can fly; a
+  /// short gap (a lost sample) reveals almost nothing and changes almost nothing. Ends once both fall below
+  /// 1e-6 rad and 1e-6 rad/s. In cs_.ref; O(1).
+  [[gnu::noinline]] const Reference<T>& reentered(const Reference<T>& base, const Measurement<T>& m) noexcept {
+    if constexpr (!kConstrainedFlash) {
+      using std::abs;
+      CoastState<T>& c = cs_;
+      if (c.coasted && !c.coasting) {
+        // What the prediction got wrong: the sample against the prediction for this step.
+        const Measurement<T> p = prediction();
+        const model::EulerTrig<T> tm = model::EulerTrig<T>::of(m.euler_rad.x(), m.euler_rad.y());
+        const model::EulerTrig<T> tp = model::EulerTrig<T>::of(p.euler_rad.x(), p.euler_rad.y());
+        c.offset = wrap(m.euler_rad - p.euler_rad);
+        c.offset_rate =
+            model::euler_rate_matrix(tm) * m.omega_body_rad_s - model::euler_rate_matrix(tp) * p.omega_body_rad_s;
+        c.offsetting = true;
+      }
+      c.ref = base;
+      if (!c.offsetting) return c.ref;
+      const Vec3<T> acc = -(T(2) * c.reentry_w) * c.offset_rate - (c.reentry_w * c.reentry_w) * c.offset;
+      c.ref.x1d_rad += c.offset;
+      c.ref.x1d_dot_rad_s += c.offset_rate;
+      c.ref.x1d_ddot_rad_s2 += acc;
+      c.offset += dt_ * c.offset_rate;
+      c.offset_rate += dt_ * acc;
+      c.offsetting = c.offset.cwiseAbs().maxCoeff() > T(1e-6) || c.offset_rate.cwiseAbs().maxCoeff() > T(1e-6);
+      return c.ref;
+    } else {
+      (void)m;
+      return base;
+    }
   }
 
   /// The governed reference into governed_; returns the pitch share (flight_path.hpp).
@@ -409,6 +571,7 @@ template <typename T> class Controller {
   Reference<T> governed_{};
   Vec3<T> observed_input_ = Vec3<T>::Zero();
   StepResult<T> held_{};
+  [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoCoastState, CoastState<T>> cs_{};
 };
 
 }  // namespace svfc::core

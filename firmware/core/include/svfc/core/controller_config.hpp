@@ -142,6 +142,10 @@ struct ControllerConfig {
   ActuatorLimits limits{};
   double lag_target_s = 0.0;  ///< Lag compensation u_c = u_hat + (lag / lag_target)(u_d - u_hat); 0: off.
   bool slew_guard = true;     ///< Constrained: |u_c - u_hat| <= slew x lag (the servo stays out of its slew limit).
+  /// After coasting (Controller::coast), the error the first sample reveals is taken out of the law's
+  /// reference and returned at this natural frequency (critically damped, rad/s); 0: not shaped (a step).
+  /// Not read by a constrained-flash build, which does not coast.
+  double reentry_rad_s = 0.0;
   HeaveConfig heave{};
   GovernorConfig governor{};
   BankToTurnConfig bank_to_turn{};
@@ -227,6 +231,10 @@ struct ControllerConfig {
     if (!(c.residual_fraction >= 0.0 && c.residual_fraction <= 1.0)) return fail("trigger.residual_fraction");
   }
   if (!(std::isfinite(c.lag_target_s) && c.lag_target_s >= 0.0)) return fail("controller.lag_target_s");
+  // NaN fails the first comparison, infinity the second. A constrained-flash build has no re-entry shaping
+  // (the field is not read there).
+  if (!kConstrainedFlash && !(c.reentry_rad_s >= 0.0 && c.reentry_rad_s * c.dt_s <= 0.5))
+    return fail("controller.reentry_rad_s");
   if (!(std::isfinite(c.heave.k_w) && c.heave.k_w >= 0.0)) return fail("heave.k_w");
   if (!(std::isfinite(c.heave.k_wi) && c.heave.k_wi >= 0.0)) return fail("heave.k_wi");
   if (!std::isfinite(c.heave.w_ref_lc)) return fail("heave.w_ref_lc");

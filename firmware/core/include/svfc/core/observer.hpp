@@ -58,6 +58,11 @@ template <typename T> class Observer {
     }
   }
 
+  /// z1 set to e2 (Controller::coast): on a period flown on the model's own prediction, and at the jump of
+  /// e2 when the measurements return, the observer is not kicked by an error it cannot learn from; z2 and
+  /// z3 are left as they are (the caller does not step the observer while coasting). O(1).
+  void hold(const Vec3<T>& e2) noexcept { z1_ = e2; }
+
   [[nodiscard]] const Vec3<T>& z1() const noexcept { return z1_; }
   /// The disturbance estimate, rad/s^2 in Euler-rate axes (estimates H Mf).
   [[nodiscard]] const Vec3<T>& z2() const noexcept { return z2_; }

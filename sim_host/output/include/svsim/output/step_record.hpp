@@ -82,6 +82,7 @@ struct RunSummary {
   Eigen::Vector4d achieved_mean = Eigen::Vector4d::Ones();  ///< Mean allocated fraction, per axis.
   Eigen::Vector4d achieved_min = Eigen::Vector4d::Ones();   ///< Smallest allocated fraction, per axis.
   std::map<std::string, long> held_steps;                   ///< Non-ok controller statuses, by name.
+  long coasting_steps = 0;  ///< Steps the firmware flew on its own prediction (no sample: node.coast_ms).
   nlohmann::json extra = nlohmann::json::object();          ///< Further members of summary.json, e.g. "can".
   std::string extra_text;                                   ///< Further lines for the table on stdout.
 };
@@ -101,6 +102,8 @@ class SummaryBuilder {
   void set_travel(const Vec5& travel_rad) { s_.travel_rad = travel_rad; }
   void add(const StepRecord& r);
   void count_status(const std::string& status);
+  /// A step flown on the firmware's prediction (not a held step).
+  void count_coasting() { ++s_.coasting_steps; }
   [[nodiscard]] RunSummary finish() const;
 
  private:

@@ -258,6 +258,8 @@ struct NodeSettings {
   double status_ms = 100.0;                  ///< FC_STATUS period.
   double sensor_timeout_ms = 20.0;           ///< Older samples are not used (degraded).
   double failsafe_ms = 100.0;                ///< Degraded this long: failsafe (safe command, then silence).
+  /// Longest flight on the controller's own prediction while samples are missing (coasting); 0: off.
+  double coast_ms = 0.0;
   std::array<double, 5> safe_command_rad{};  ///< The command sent on entering failsafe (default neutral).
   /// On an event, only actuators whose quantised command moved by at least this many LSB (1e-5 rad) get a
   /// frame; a whole number 0..8388607, 0 = every actuator on every event.
