@@ -53,20 +53,23 @@ TEST(ControllerCoast, ARollingVehicleCoastsByItsRollRateTimesThePeriod) {
   EXPECT_NEAR(r.e1_rad.x(), 0.0, 1e-12);
   EXPECT_NEAR(r.e1_rad.y(), 0.0, 1e-12);
   EXPECT_NEAR(r.e1_rad.z(), 0.0, 1e-12);
-  // A second period integrates from the first prediction: phi = 2 p0 dt.
+  // A second period integrates from the first prediction: phi = 2 p0 dt; three periods at once, phi = 5 p0 dt.
   ref.x1d_rad = core::Vec3<double>(2.0 * p0 * dt, 0.0, 0.0);
   EXPECT_NEAR(c.coast(ref).e1_rad.x(), 0.0, 1e-12);
+  ref.x1d_rad = core::Vec3<double>(5.0 * p0 * dt, 0.0, 0.0);
+  EXPECT_NEAR(c.coast(ref, 3).e1_rad.x(), 0.0, 1e-12);
 }
 
 using test::step_with_sample;
 
 // coast_steps = 10, failsafe_steps = 5, sensor_timeout_steps = 3, keepalive_steps = 4, status_steps = 8,
 // samples at k = 0..3 only:
-//   k 0..3    normal
-//   k 4..13   coasting: no new sample, the last (k = 3) at most 10 steps old (13 - 3 = 10); the controller
-//             steps on its prediction (status ok inside, sample_stale outside); failsafe waits (bad_for = k - 3
-//             reaches 5 at k = 8, but a coasting step is not a bad one)
-//   k 14      14 - 3 = 11 > 10: no coasting; bad_for = 11 >= 5: failsafe at once, the safe command to all five
+//   k 0..6    normal (k 4..6 re-use the sample of k = 3: 6 - 3 = 3 <= 3)
+//   k 7..13   coasting: the sample (k = 3) older than 3 steps and at most 10 (13 - 3 = 10); the controller
+//             steps on its prediction (status ok inside, sample_stale outside); failsafe waits (bad_for = k - 6
+//             reaches 5 at k = 11, but a coasting step is not a bad one)
+//   k 14      14 - 3 = 11 > 10: no coasting; bad_for = 14 - 6 = 8 >= 5: failsafe at once, the safe command to
+//             all five
 TEST(ControlNodeCoasting, CoastsForCoastStepsThenFailsafe) {
   Rig rig;
   NodeConfig nc;
@@ -81,7 +84,7 @@ TEST(ControlNodeCoasting, CoastsForCoastStepsThenFailsafe) {
   for (std::uint64_t k = 0; k <= 16; ++k) {
     const StepOutcome out = k <= 3 ? step_with_sample(node, rig, k) : node.step(k);
     modes.push_back(out.mode);
-    if (k >= 4 && k <= 13) {
+    if (k >= 7 && k <= 13) {
       EXPECT_EQ(out.status, Status::sample_stale) << k;
       EXPECT_EQ(node.last_result().status, Status::ok) << "the controller accepted its prediction, k=" << k;
     }
@@ -103,12 +106,12 @@ TEST(ControlNodeCoasting, CoastsForCoastStepsThenFailsafe) {
     }
   }
   for (std::uint64_t k = 0; k <= 16; ++k) {
-    const Mode want = k <= 3 ? Mode::normal : k <= 13 ? Mode::coasting : Mode::failsafe;
+    const Mode want = k <= 6 ? Mode::normal : k <= 13 ? Mode::coasting : Mode::failsafe;
     EXPECT_EQ(modes[k], want) << "k=" << k;
   }
   EXPECT_EQ(status_at, (std::vector<std::uint64_t>{0, 8, 16}));
   const NodeCounters& n = node.counters();
-  EXPECT_EQ(n.coast_steps, 10u);  // k 4..13
+  EXPECT_EQ(n.coast_steps, 7u);  // k 7..13
   EXPECT_EQ(n.coast_entries, 1u);
   EXPECT_EQ(n.degraded_steps, 0u);
   EXPECT_EQ(n.failsafe_entries, 1u);
@@ -121,14 +124,16 @@ TEST(ControlNodeCoasting, ASampleEndsCoastingWithoutARestart) {
   Rig rig;
   NodeConfig nc;
   nc.coast_steps = 50;
+  nc.sensor_timeout_steps = 2;
   ControlNode<double> node(core::ControllerConfig{}, nc, *rig.fw);
   for (std::uint64_t k = 0; k < 5; ++k) (void)step_with_sample(node, rig, k);
-  for (std::uint64_t k = 5; k < 25; ++k) EXPECT_EQ(node.step(k).mode, Mode::coasting) << k;
+  // k 5, 6 re-use the sample of k = 4 (age 1, 2); k 7..24 coast (age 3..20).
+  for (std::uint64_t k = 5; k < 25; ++k) EXPECT_EQ(node.step(k).mode, k < 7 ? Mode::normal : Mode::coasting) << k;
   const StepOutcome back = step_with_sample(node, rig, 25);
   EXPECT_EQ(back.status, Status::ok);
   EXPECT_EQ(back.mode, Mode::normal);
   EXPECT_EQ(node.counters().recoveries, 0u);
-  EXPECT_EQ(node.counters().coast_steps, 20u);
+  EXPECT_EQ(node.counters().coast_steps, 18u);
   EXPECT_EQ(node.counters().coast_entries, 1u);
 }
 

@@ -433,9 +433,10 @@ TEST(Hil, ADivergedLockstepRunEndsTheFirmwareCleanlyAndLeavesASummary) {
 
 // Half a second without the sensor node (its frames silenced for 1.5 <= t < 2.0 s: the samples of the 500 steps
 // 1500..1999) is flown on the firmware's prediction. The first sample after the gap continues no alive counter
-// (its counter is 501 mod 16 = 5 past the last one accepted), so the receiver refuses it and resynchronises on the next
-// (SequenceCheck::kResyncFrames = 2): 500 + 1 = 501 steps without a new sample, each of them coasting; none is
-// held and none reaches failsafe, and the roll and pitch RMS against the flyable reference after 1 s stay
+// (its counter is 501 mod 16 = 5 past the last one accepted), so the receiver refuses it and resynchronises on
+// the next (SequenceCheck::kResyncFrames = 2): 500 + 1 = 501 steps without a new sample. The first 5 of them
+// re-use the last sample (the flyable profile's node.sensor_timeout_ms, 5 ms at 1 kHz), the other 496 coast;
+// none is held and none reaches failsafe, and the roll and pitch RMS against the flyable reference after 1 s stay
 // below 0.1 deg (the bound docs/reliability.md 6 states for a flown-through outage). The same outage without coasting
 // (node.coast_ms = 0: hold, then failsafe with neutral surfaces) loses the vehicle.
 TEST(Hil, ASensorOutageOfHalfASecondIsFlownOnThePrediction) {
@@ -449,7 +450,7 @@ TEST(Hil, ASensorOutageOfHalfASecondIsFlownOnThePrediction) {
   hold.insert(hold.end(), {"--set", "node.coast_ms=0", "--out-dir", b});
   ASSERT_EQ(cli(coast), 0);
   const nlohmann::json js = load(a + "/summary.json");
-  EXPECT_EQ(js["coasting_steps"], 500 + svfc::hal::can::SequenceCheck::kResyncFrames - 1);
+  EXPECT_EQ(js["coasting_steps"], 500 + svfc::hal::can::SequenceCheck::kResyncFrames - 1 - 5);
   EXPECT_EQ(js["held_steps"].size(), 0u) << js["held_steps"].dump();
   for (std::size_t i = 0; i < 2; ++i) {
     EXPECT_LT(js["rms_error_flyable_after_1s"][i].get<double>(), 0.1 * std::numbers::pi / 180.0) << i;

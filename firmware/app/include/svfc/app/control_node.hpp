@@ -12,11 +12,11 @@
 //
 // Modes (reported in FC_STATUS.Mode and StepOutcome::mode), the failsafe behaviour:
 //   normal    a fresh sample and a controller that accepted it: commands flow as above.
-//   coasting  (coast_steps > 0) no new sample this step, the last one at most coast_steps old, after a step
-//             the controller accepted: the controller steps on its own model's prediction instead
+//   coasting  (coast_steps > 0) a sample older than sensor_timeout_steps but at most coast_steps old, after a
+//             step the controller accepted: the controller steps on its own model's prediction instead
 //             (Controller::coast, docs/model.md 5.7) and commands flow as in normal (Status::sample_stale in
 //             the outcome, FC_STATUS's SampleStale bit set and CommandHeld clear). Failsafe waits for it.
-//   degraded  no fresh sample (older than sensor_timeout_steps, or than coast_steps when coasting is on;
+//   degraded  no fresh sample (older than sensor_timeout_steps, and than coast_steps when coasting is on;
 //             Status::sample_stale) or a controller that refused the sample (its status): the last command
 //             is held and kept alive.
 //   failsafe  degraded for failsafe_steps in a row (or no valid sample since start-up for that long): the
@@ -78,8 +78,8 @@ struct NodeConfig {
   std::uint32_t status_steps = 100;         ///< Status frame period (100 ms at 1 kHz).
   std::uint32_t sensor_timeout_steps = 20;  ///< Older samples are not used; the command is held (degraded).
   std::uint32_t failsafe_steps = 100;       ///< Degraded this long: failsafe (100 ms at 1 kHz).
-  /// Longest flight on the controller's prediction (coasting), in steps since the last sample; 0: off (a step
-  /// without a new sample re-uses the last one for sensor_timeout_steps, then holds). A constrained-flash build
+  /// Longest flight on the controller's prediction (coasting), in steps since the last sample; 0: off. Either
+  /// way a step without a new sample re-uses the last one for sensor_timeout_steps; then it coasts, or holds. A constrained-flash build
   /// (core::kConstrainedFlash) has no coasting: config_status() refuses a non-zero value there.
   std::uint32_t coast_steps = 0;
   /// On an event, an actuator gets a frame only when its quantised command (LSB of ACT_CMD, 1e-5 rad) differs
@@ -245,16 +245,15 @@ template <typename T> class ControlNode {
     attempted_ = 0;
     deadline_us_ = tx_deadline_us;
     ++counters_.steps;
-    const bool renewed = new_sample_;
-    new_sample_ = false;
     const bool coasting_on = !core::kConstrainedFlash && node_.coast_steps != 0;
-    const bool fresh =
-        have_sample_ && (coasting_on ? renewed : k - sample_step_ <= node_.sensor_timeout_steps);
+    const bool fresh = have_sample_ && k - sample_step_ <= node_.sensor_timeout_steps;
     bool good = false;
     bool coasted = false;
     if (!fresh && coasting_on && have_good_ && mode_ != Mode::failsafe && k - sample_step_ <= node_.coast_steps) {
       const double t_ref_s = static_cast<double>(k >= origin_step_ ? k - origin_step_ : 0U) * dt_s_;
-      const core::StepResult<T>& r = controller_.coast(reference_.at(t_ref_s));
+      // The outage's first coasting step predicts from the sample the last steps re-used, over its age.
+      const auto periods = static_cast<std::uint32_t>(mode_ == Mode::coasting ? 1U : k - sample_step_);
+      const core::StepResult<T>& r = controller_.coast(reference_.at(t_ref_s), periods);
       coasted = r.status == Status::ok;
       out.status = coasted ? Status::sample_stale : r.status;
       if (coasted) {
@@ -438,7 +437,6 @@ template <typename T> class ControlNode {
     sample_.w_body_m_s = T(vel_.w_m_s);
     sample_seq_ = att_.sample_seq;
     have_sample_ = true;
-    new_sample_ = true;
     got_[0] = got_[1] = got_[2] = false;
     ++counters_.samples;
   }
@@ -572,7 +570,6 @@ template <typename T> class ControlNode {
   core::Measurement<T> sample_{};
   std::uint16_t sample_seq_ = 0;
   bool have_sample_ = false;
-  bool new_sample_ = false;  ///< A sample completed since the last step().
   std::uint64_t sample_step_ = 0;
   std::uint64_t origin_step_ = 0;  ///< set_reference_origin().
 

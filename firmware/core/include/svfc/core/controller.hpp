@@ -242,16 +242,18 @@ template <typename T> class Controller {
   }
 
   /// One control step without a sample (a sensor outage, docs/model.md 5.7 "Coasting"): the state the last
-  /// step saw (the conditioned measurement, or the sample) is advanced by one period on the firmware's own
-  /// 6-DOF model (model/rigid_body.hpp, one RK4 step) with the deflection in force (the servo model's, or the
+  /// step saw (the conditioned measurement, or the sample) is advanced by `periods` periods (the first call of
+  /// an outage: the sample's age; then 1) on the firmware's own 6-DOF model (model/rigid_body.hpp, one RK4
+  /// step per period) with the deflection in force (the servo model's, or the
   /// command) and the observer's disturbance estimate held as a body acceleration (H^-1 z2), and step() runs
   /// on that prediction as on a sample: the law, the allocation, the trigger and the servo model as usual,
   /// the observer holding its estimate (not stepped; Observer::hold), the conditioning bypassed (its state set to the
   /// prediction, so the first sample after the outage is its innovation). Repeated calls integrate from the previous prediction. Before any accepted
   /// step, or in a constrained-flash build, it only holds (Status::sample_stale). The prediction's error grows
   /// with the outage (the model's error, the disturbance's change): the caller bounds how long it coasts
-  /// (NodeConfig::coast_steps). Cost: four 6-DOF derivatives (sin/cos, tan, planing) and one step().
-  [[nodiscard]] const StepResult<T>& coast(const Reference<T>& ref) noexcept {
+  /// (NodeConfig::coast_steps). Cost: four 6-DOF derivatives (sin/cos, tan, planing) per period and one
+  /// step().
+  [[nodiscard]] const StepResult<T>& coast(const Reference<T>& ref, std::uint32_t periods = 1) noexcept {
     if constexpr (kConstrainedFlash) {
       held_.event = false;
       held_.send = false;
@@ -262,7 +264,11 @@ template <typename T> class Controller {
         held_.send = false;
         return finish(cfg_status_ != Status::ok ? cfg_status_ : Status::sample_stale);
       }
-      const Measurement<T> predicted = prediction();
+      Measurement<T> predicted = prediction();
+      for (std::uint32_t i = 1; i < periods; ++i) {
+        cs_.last_seen = predicted;
+        predicted = prediction();
+      }
       cs_.coasting = true;
       const StepResult<T>& r = step(predicted, ref);
       cs_.coasting = false;
