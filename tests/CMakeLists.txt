@@ -27,8 +27,8 @@ endfunction()
 
 svfc_test(sim_host_tests LABEL unit
   SOURCES sim_host/plant_test.cpp sim_host/config_test.cpp sim_host/nodes_test.cpp sim_host/wire_bits_test.cpp
-          sim_host/trace_writer_test.cpp sim_host/sensor_model_test.cpp
-  LIBS svsim_runners svsim_config svsim_plant svsim_nodes svsim_output)
+          sim_host/trace_writer_test.cpp sim_host/sensor_model_test.cpp sim_host/faults_test.cpp
+  LIBS svsim_runners svsim_config svsim_plant svsim_nodes svsim_output svsim_faults)
 
 svfc_test(firmware_core_tests LABEL unit
   SOURCES firmware/core_test.cpp firmware/kinematics_test.cpp firmware/law_hand_test.cpp firmware/allocation_test.cpp
@@ -108,7 +108,7 @@ target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>"
 add_dependencies(hil_tests svfc)
 
 svfc_test(firmware_app_tests LABEL unit
-  SOURCES firmware/control_node_test.cpp firmware/control_node_modes_test.cpp firmware/coasting_test.cpp
+  SOURCES firmware/control_node_test.cpp firmware/control_node_modes_test.cpp firmware/coasting_test.cpp firmware/actuator_failure_test.cpp
           firmware/pacer_test.cpp
   LIBS svfc::app svfc_hal_inprocess)
 target_include_directories(firmware_app_tests PRIVATE support)

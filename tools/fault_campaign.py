@@ -23,6 +23,8 @@ import subprocess
 import sys
 import time
 
+import hil_run
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -87,18 +89,11 @@ def main():
     for i, (name, faults, what) in enumerate(all_cases):
         d = os.path.join(a.out, name)
         cmd = base + ["--out-dir", d] + sum((["--fault", f] for f in faults), [])
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        el = time.time() - t0
-        left = el / (i + 1) * (len(all_cases) - i - 1)
-        print(f"[{i + 1:2d}/{len(all_cases)}] {name:22s} exit {p.returncode}  ({el:5.0f} s, about {left:4.0f} s left)",
-              file=sys.stderr, flush=True)
-        err = p.stderr.strip().splitlines()
-        diverged = [l for l in err if "diverged at" in l]
-        msg = diverged[0].split("svsim: ")[-1].split(":")[0] if diverged else (err[-1] if err else "")
-        row = {"name": name, "what": what, "faults": faults, "exit": p.returncode, "message": msg,
+        code, msg = hil_run.run(cmd, i, len(all_cases), name, t0)
+        row = {"name": name, "what": what, "faults": faults, "exit": code, "message": msg,
                "command": " ".join(cmd)}
         sp = os.path.join(d, "summary.json")
-        if p.returncode == 0 and os.path.exists(sp):
+        if code == 0 and os.path.exists(sp):
             s = json.load(open(sp))
             c = s["can"]
             acc, fl = c["accounting"], c["faults"]
@@ -144,13 +139,7 @@ def main():
                      f"| {ratio(r, 'rms_pitch')} | {r['fw_sent']} / {r['fw_lost']} / {r['fw_late']} | {r['sensor_lost']} "
                      f"| {r['missing_at_fw']} | {r['fw_rejected']} / {r['nodes_rejected']} | {r['timeouts']} "
                      f"| {'yes' if ok else 'NO'} ({r['fw_balance']}, {r['sim_balance']}) |")
-    table = "\n".join(lines) + "\n"
-    with open(os.path.join(a.out, "results.md"), "w") as f:
-        f.write(table)
-    with open(os.path.join(a.out, "results.json"), "w") as f:
-        json.dump(rows, f, indent=1)
-    print(table)
-    print(f"wrote {a.out}/results.md and results.json ({time.time() - t0:.0f} s)")
+    hil_run.write_results(a.out, lines, rows, t0)
     return 0
 
 

@@ -13,15 +13,14 @@ against the clean run's. `--set` passes firmware or simulator keys to every run 
 firmware without coasting). Writes OUT/results.md (the table) and OUT/results.json; prints the table. A
 progress line per run.
 """
-import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import hil_run
+
 LENGTHS_AT_2 = (0.2, 0.5, 1.0, 2.0)
 ONSETS_FOR_HALF = (1.5, 3.0, 4.0)
 
@@ -38,18 +37,10 @@ def cases(scenario):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--svsim", default=os.path.join(ROOT, "build/host-release/sim_host/svsim"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "build/outage_campaign"))
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    ap.add_argument("--scenario", action="append", default=[], help="only these (default: every scenario)")
-    a = ap.parse_args()
-    if not os.access(a.svsim, os.X_OK):
-        print(f"outage_campaign: no svsim at {a.svsim} (build the host-release preset)", file=sys.stderr)
+    parsed = hil_run.scenario_campaign("outage_campaign", __doc__)
+    if parsed is None:
         return 2
-    scenarios = a.scenario or sorted(f[:-5] for f in os.listdir(os.path.join(ROOT, "scenarios")) if f.endswith(".toml"))
-    os.makedirs(a.out, exist_ok=True)
-    extra = sum((["--set", s] for s in a.set), [])
+    a, scenarios, extra = parsed
     all_cases = [c for s in scenarios for c in cases(s)]
     rows, clean = [], {}
     t0 = time.time()
@@ -61,18 +52,11 @@ def main():
                "--duration", f"{end:g}", "--quiet", "--no-candump", "--out-dir", d] + extra
         if onset is not None:
             cmd += ["--fault", f"silence:at={onset:g},for={length:g}"]
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        el = time.time() - t0
-        left = el / (i + 1) * (len(all_cases) - i - 1)
-        print(f"[{i + 1:2d}/{len(all_cases)}] {name:34s} exit {p.returncode}  ({el:5.0f} s, about {left:4.0f} s left)",
-              file=sys.stderr, flush=True)
-        err = p.stderr.strip().splitlines()
-        diverged = [l for l in err if "diverged at" in l]
-        msg = diverged[0].split("svsim: ")[-1].split(":")[0] if diverged else (err[-1] if err else "")
-        row = {"scenario": scenario, "onset_s": onset, "length_s": length, "exit": p.returncode, "message": msg,
+        code, msg = hil_run.run(cmd, i, len(all_cases), name, t0, width=34)
+        row = {"scenario": scenario, "onset_s": onset, "length_s": length, "exit": code, "message": msg,
                "command": " ".join(cmd)}
         sp = os.path.join(d, "summary.json")
-        if p.returncode == 0 and os.path.exists(sp):
+        if code == 0 and os.path.exists(sp):
             s = json.load(open(sp))
             row["coasting"] = s.get("coasting_steps", 0)
             row["failsafe"] = s.get("held_steps", {}).get("failsafe", 0)
@@ -95,13 +79,7 @@ def main():
         m = " / ".join(f"{v:.4f}" for v in r["rms_deg"])
         lines.append(f"| {r['scenario']} | {what} | completed | {r['coasting']} / {r['failsafe']} | {m} "
                      f"| {r['rms_norm_deg']:.4f} | {x} |")
-    table = "\n".join(lines) + "\n"
-    with open(os.path.join(a.out, "results.md"), "w") as f:
-        f.write(table)
-    with open(os.path.join(a.out, "results.json"), "w") as f:
-        json.dump(rows, f, indent=1)
-    print(table)
-    print(f"wrote {a.out}/results.md and results.json ({time.time() - t0:.0f} s)")
+    hil_run.write_results(a.out, lines, rows, t0)
     return 0
 
 

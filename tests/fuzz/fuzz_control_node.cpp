@@ -103,6 +103,13 @@ bool configure(Input& in, cfg::FirmwareConfig& fc) {
   if ((sel & 0x20U) != 0) {
     sets.push_back(std::string("trigger.enabled=") + (in.flag() ? "on" : "off"));
     sets.push_back(std::string("node.actuator_feedback=") + (in.flag() ? "on" : "off"));
+    // The failure detection (it needs the constrained allocation): 0 is off.
+    const unsigned fault_ms = in.u8() % 32U;
+    if (fault_ms != 0) {
+      sets.push_back("allocation.mode=constrained");
+      sets.push_back("node.actuator_fault_ms=" + std::to_string(fault_ms));
+      sets.push_back("node.actuator_fault_rad=" + cfg::format_number(1e-4 * (1U + in.u8())));
+    }
   }
   if ((sel & 0x40U) != 0) sets.push_back("controller.chi2=" + cfg::format_number(std::pow(10.0, in.u8() % 7U)));
   if ((sel & 0x80U) != 0) sets.push_back("node.spoof_response=reassert");
@@ -116,6 +123,7 @@ bool configure(Input& in, cfg::FirmwareConfig& fc) {
 struct Model {
   std::array<double, 5> travel_rad{};  ///< Position reports beyond 1.1 x travel are out_of_range.
   can::SequenceCheck fb_seq[5]{};
+  std::uint8_t reported = 0;  ///< Bit i: a position report of actuator i was accepted.
   can::SequenceCheck seq[3]{};
   can::SequenceCheck seq_fd{};  ///< SENS_SAMPLE_FD: its own alive counter, each valid frame a whole sample.
   bool got[3]{};
@@ -167,6 +175,7 @@ struct Model {
         return false;
       }
       fb_seq[fb.index].commit(c);
+      reported = static_cast<std::uint8_t>(reported | (1U << fb.index));
       return false;
     }
     if (i < 0) {
@@ -483,6 +492,8 @@ template <typename T> class Run {
         FUZZ_CHECK(st.rx_rejected == (total > 0xFFFFU ? 0xFFFFU : total), at + ": FC_STATUS rejected frames");
         FUZZ_CHECK(st.events == (node_.counters().events & 0xFFFFU), at + ": FC_STATUS events");
         FUZZ_CHECK(((st.mode & can::kModeIntrusion) != 0) == model_.intrusion, at + ": intrusion bit");
+        FUZZ_CHECK(st.failed_actuator == can::failed_actuator_code(node_.actuator_failures().failed),
+                   at + ": FC_STATUS ActuatorFailed");
         ++status;
       } else {
         FUZZ_CHECK(false, at + ": the node sent a frame of ID " + std::to_string(f.id));
@@ -497,6 +508,14 @@ template <typename T> class Run {
       FUZZ_CHECK(nc_.coast_steps != 0 && out.status == Status::sample_stale, at + ": coasting while it is off");
     }
     FUZZ_CHECK(out.mode == node_.mode(), at + ": mode");
+    // Failed actuators stay failed, only an actuator that has reported can fail, and the controller flies
+    // without exactly those; without the detection none fails.
+    const std::uint8_t failed = node_.actuator_failures().failed;
+    FUZZ_CHECK((failed & failed_before_) == failed_before_, at + ": a failed actuator came back");
+    FUZZ_CHECK((failed & ~model_.reported) == 0, at + ": an actuator failed that never reported");
+    FUZZ_CHECK(failed == node_.controller().failed_actuators(), at + ": the controller flies another set");
+    FUZZ_CHECK(nc_.fault.steps != 0 || failed == 0, at + ": a failure with the detection off");
+    failed_before_ = failed;
     if (out.status == Status::failsafe) FUZZ_CHECK(out.mode == svfc::app::Mode::failsafe, at);
     if (out.mode == svfc::app::Mode::failsafe && out.status != Status::failsafe) {
       FUZZ_CHECK(actuator == 0, at + ": commands in failsafe (after the safe command)");
@@ -512,13 +531,15 @@ template <typename T> class Run {
     }
     // FC_STATUS on its period (the node's grid of status_steps).
     // Between periods, the first intrusion after a status frame without one raises a status frame at once.
-    const bool raise = model_.intrusion && !intrusion_reported_ && status_due_seen_;
+    const bool raise = ((model_.intrusion && !intrusion_reported_) || node_.actuator_failures().failed != failed_at_status_) &&
+                       status_due_seen_;
     const bool due = !status_due_seen_ || k_ - status_grid_k_ >= nc_.status_steps;
     if (due) {
       status_due_seen_ = true;
       status_grid_k_ = k_ - k_ % nc_.status_steps;
     }
     FUZZ_CHECK((status != 0) == ((due || raise) && tx_ok), at + ": status frame off its period");
+    failed_at_status_ = node_.actuator_failures().failed;
     if (status != 0) {
       intrusion_reported_ = model_.intrusion;
       model_.intrusion = false;
@@ -567,6 +588,8 @@ template <typename T> class Run {
   std::uint8_t act_ctr_[can::kActuatorCount]{};
   bool status_seen_ = false;
   std::uint8_t status_ctr_ = 0;
+  std::uint8_t failed_before_ = 0;     ///< The failed actuators after the last step.
+  std::uint8_t failed_at_status_ = 0;  ///< The failed actuators at the last status decision.
   bool commanded_ = false;
   std::uint64_t last_command_k_ = 0;
   bool status_due_seen_ = false;

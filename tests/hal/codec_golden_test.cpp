@@ -235,6 +235,33 @@ TEST(CodecGolden, FirmwareStatus) {
   EXPECT_EQ(c, 5);
 }
 
+// FC_STATUS.ActuatorFailed, the flags nibble's bits 0-2 (bits 12-14 of the frame, docs/model.md 5.8): fin 2
+// alone is code 1 + 2 = 3, so byte 1 = 0x35 with counter 5; the CRC over F0 01 | 35 00 00 00 00 00 00 comes
+// from the bitwise reference. 6 is no code (out_of_range) and bit 15 is reserved (reserved_bits); the output
+// stays untouched on both.
+TEST(CodecGolden, FirmwareStatusCarriesTheFailedActuator) {
+  CanFrame f;
+  FirmwareStatus st{};
+  st.failed_actuator = failed_actuator_code(0b00100);
+  ASSERT_EQ(st.failed_actuator, 3);
+  ASSERT_EQ(encode(st, 5, f), Status::ok);
+  expect_frame(f, 0x1F0, {0x35, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00},
+               crc8_bitwise({0xF0, 0x01, 0x35, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00}));
+  FirmwareStatus back;
+  std::uint8_t c = 0;
+  ASSERT_EQ(decode(f, back, c), Status::ok);
+  EXPECT_EQ(back.failed_actuator, 3);
+  for (const std::uint8_t byte1 : {std::uint8_t{0x65}, std::uint8_t{0x85}}) {
+    CanFrame g = f;
+    g.data[1] = byte1;
+    g.data[0] = crc8_bitwise({0xF0, 0x01, g.data[1], 0x00, 0x00, 0x00, 0x00, 0x00, 0x00});
+    FirmwareStatus m{Status::bad_mac, 0x77, 7, 7, 1};
+    EXPECT_EQ(decode(g, m, c), byte1 == 0x65 ? Status::out_of_range : Status::reserved_bits) << int{byte1};
+    EXPECT_EQ(m.failed_actuator, 1) << "untouched";
+    EXPECT_EQ(m.mode, 0x77);
+  }
+}
+
 // Every byte value in FC_STATUS.Status: accepted exactly for the numbers svfc::Status defines (status.hpp's
 // table, written out here: 0-7, 16-20, 22-29, 32-40; 21 is retired), refused as out_of_range otherwise, with
 // the output untouched.

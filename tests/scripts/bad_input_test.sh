@@ -55,6 +55,12 @@ check "a coasting time of 2^31 periods and more (--set node.coast_ms=3e9)" "node
     --set node.coast_ms=3e9
 check "a re-entry faster than half the control rate (--set controller.reentry_rad_s=600)" "controller.reentry_rad_s" \
     "${run[@]}" --set controller.reentry_rad_s=600
+check "node.actuator_fault_ms=50 with the exact allocation" "node.actuator_fault_ms" \
+    "${run[@]}" --set node.actuator_fault_ms=50
+check "a negative node.actuator_fault_ms" "node.actuator_fault_ms" "${run[@]}" \
+    --profile flyable --set node.actuator_fault_ms=-1
+check "node.actuator_fault_rad=0" "node.actuator_fault_rad" "${run[@]}" \
+    --profile flyable --set node.actuator_fault_rad=0
 
 hil=("$svsim" hil --out-dir out --duration 0.01 --quiet)
 check "a negative seed (--fault-seed -1)" "--fault-seed" "${hil[@]}" --fault-seed -1
@@ -62,6 +68,9 @@ check "a bit rate of 1e-300 bit/s (--bitrate)" "--bitrate" "${hil[@]}" --bitrate
 check "a peer timeout of 100000 s (--peer-timeout)" "--peer-timeout" "${hil[@]}" --peer-timeout 100000
 check "a grace time of 100 s (--grace)" "--grace" "${hil[@]}" --grace 100
 check "a grace time beyond the peer timeout" "--grace" "${hil[@]}" --grace 20 --peer-timeout 10
+check "--fault stuck:node=5 (there is no actuator 5)" "node" "${hil[@]}" --fault stuck:node=5,at=1
+check "--fault stuck:pos=middle" "pos" "${hil[@]}" --fault stuck:node=1,pos=middle
+check "--fault stuck:node=1.5" "node" "${hil[@]}" --fault stuck:node=1.5
 
 sweep=("$svsim" sweep --duration 0.05 --quiet)
 check "100000 worker threads (--jobs)" "--jobs" "${sweep[@]}" --jobs 100000 --out c.csv

@@ -460,6 +460,38 @@ TEST(Hil, ASensorOutageOfHalfASecondIsFlownOnThePrediction) {
   (void)::testing::internal::GetCapturedStderr();
 }
 
+// A dead cavitator node (it reports nothing and its surface stays where it was) at 1 s: with the flyable
+// profile's failure detection (reports every 10 ms, 30 ms of silence) the firmware flies on the fins around it
+// and FC_STATUS says so; without it the vehicle diverges. A cavitator stuck at neutral (its node still reporting) is found by
+// its reports against the servo model and flown around too.
+TEST(Hil, AFailedCavitatorIsFoundAndFlownAround) {
+  REQUIRE_VCAN();
+  const std::string a = dir("cav_dead_found"), b = dir("cav_dead_unknown"), c = dir("cav_stuck_found");
+  const std::vector<std::string> base{"svsim",      "hil",     "--scenario", "pitch-sine",
+                                      "--profile",  "flyable", "--actuator", "servo",
+                                      "--duration", "3",       "--set",      "actuator.feedback_ms=10",
+                                      "--firmware", kFirmware, "--quiet",    "--no-candump"};
+  std::vector<std::string> found = base, unknown = base, stuck = base;
+  found.insert(found.end(), {"--fault", "death:node=0,at=1", "--out-dir", a});
+  unknown.insert(unknown.end(), {"--set", "node.actuator_fault_ms=0", "--fault", "death:node=0,at=1", "--out-dir", b});
+  stuck.insert(stuck.end(), {"--fault", "stuck:node=0,at=1,pos=neutral", "--out-dir", c});
+  for (const auto& [cmd, d] : {std::pair{found, a}, std::pair{stuck, c}}) {
+    ASSERT_EQ(cli(cmd), 0) << d;
+    const nlohmann::json js = load(d + "/summary.json");
+    EXPECT_EQ(js["can"]["firmware_failed_actuator"]["last_status"], "cavitator") << d;
+    // Found within the fault time and two report periods; FC_STATUS goes out every 100 ms.
+    const double first = js["can"]["firmware_failed_actuator"]["first_reported_s"].get<double>();
+    EXPECT_GE(first, 1.0) << d;
+    EXPECT_LE(first, 1.0 + 0.03 + 0.02 + 0.1 + 1e-9) << d;
+    for (std::size_t i = 0; i < 2; ++i) {
+      EXPECT_LT(js["rms_error_flyable_after_1s"][i].get<double>(), 0.1 * std::numbers::pi / 180.0) << d << " " << i;
+    }
+  }
+  ::testing::internal::CaptureStderr();
+  EXPECT_EQ(cli(unknown), kExitDiverged);
+  (void)::testing::internal::GetCapturedStderr();
+}
+
 TEST(Hil, KeepaliveBoundsSilenceAndNodesGoNeutralWithoutIt) {
   REQUIRE_VCAN();
   // A large trigger threshold makes the firmware silent after t = 0: the keepalive must carry the held

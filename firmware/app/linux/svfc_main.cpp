@@ -344,6 +344,11 @@ int run_realtime(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
       {"degraded_steps", c.degraded_steps},
       {"failsafe_steps", c.failsafe_steps},
       {"failsafe_entries", c.failsafe_entries},
+      {"coast_steps", c.coast_steps},
+      {"failed_actuators",
+       {{"mask", node.actuator_failures().failed},
+        {"silent", node.actuator_failures().silent},
+        {"stuck", node.actuator_failures().stuck}}},
       {"rx_rejected", rejected_total(c, bus)},
       {"tx_deadline_missed", bus.counters().tx_deadline_missed},
       {"scheduler", scheduler_json()},
@@ -427,6 +432,14 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
     std::cerr << "; INTRUSION: frames on svfc's own IDs (spoofed) per actuator";
     for (const std::uint64_t n : c.spoofed_by_actuator) std::cerr << ' ' << n;
     std::cerr << ", commands reasserted " << c.spoof_reasserts;
+  }
+  if (const svfc::app::ActuatorFailures f = node.actuator_failures(); f.failed != 0) {
+    static constexpr const char* kNames[5] = {"cavitator", "fin1", "fin2", "fin3", "fin4"};
+    std::cerr << "; FAILED ACTUATORS, flown around:";
+    for (int i = 0; i < 5; ++i) {
+      if (((f.failed >> i) & 1U) != 0U) std::cerr << ' ' << kNames[i];
+    }
+    std::cerr << " (" << f.silent << " fell silent, " << f.stuck << " stuck)";
   }
   const svfc::hal::BusCounters b = bus.counters();
   std::cerr << ", tx failures " << c.tx_failures << "; bus: " << b.tx_dropped

@@ -283,14 +283,16 @@ Status encode(const FirmwareStatus& m, std::uint8_t counter, CanFrame& out) noex
   out.data[3] = m.mode;
   put_u16(out, 4, m.events);
   put_u16(out, 6, m.rx_rejected);
-  seal(out, counter, 0);
+  seal(out, counter, static_cast<std::uint8_t>(m.failed_actuator & 0x07U));
   return Status::ok;
 }
 
 Status decode(const CanFrame& f, FirmwareStatus& m, std::uint8_t& counter) noexcept {
-  const Status s = verify(f, kFirmwareStatusId, kStatusLen, 0);
+  const Status s = verify(f, kFirmwareStatusId, kStatusLen, 0x07U);
   if (s != Status::ok) return s;
   if (!is_known_status(f.data[2])) return Status::out_of_range;
+  if (flags_of(f) == 6U) return Status::out_of_range;  // ActuatorFailed: 6 is no code
+  m.failed_actuator = flags_of(f);
   m.last_status = static_cast<Status>(f.data[2]);
   m.mode = f.data[3];
   m.events = get_u16(f, 4);

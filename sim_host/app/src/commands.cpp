@@ -323,7 +323,7 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
       ->check(whole_in(1000000000));
   app.add_option("--fault", h.faults,
                  "Inject a fault, KIND:key=value,... (repeatable): loss, burst, delay, dup, reorder, corrupt, babble, "
-                 "silence, death, link (README)");
+                 "silence, death, link, stuck (README)");
   app.add_option("--fault-seed", h.opt.fault_seed, "Seed of the fault injector")
       ->check(whole_in(kAnySeed))
       ->capture_default_str();

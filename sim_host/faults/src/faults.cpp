@@ -27,18 +27,19 @@ double number(const std::string& text, const std::string& key, const std::string
 }  // namespace
 
 FaultSpec parse_fault(const std::string& text) {
-  static const std::map<std::string, FaultKind> kinds{{"loss", FaultKind::loss},       {"burst", FaultKind::burst},
-                                                      {"delay", FaultKind::delay},     {"dup", FaultKind::dup},
-                                                      {"reorder", FaultKind::reorder}, {"corrupt", FaultKind::corrupt},
-                                                      {"babble", FaultKind::babble},   {"silence", FaultKind::silence},
-                                                      {"death", FaultKind::death},     {"link", FaultKind::link}};
+  static const std::map<std::string, FaultKind> kinds{
+      {"loss", FaultKind::loss},     {"burst", FaultKind::burst},     {"delay", FaultKind::delay},
+      {"dup", FaultKind::dup},       {"reorder", FaultKind::reorder}, {"corrupt", FaultKind::corrupt},
+      {"babble", FaultKind::babble}, {"silence", FaultKind::silence}, {"death", FaultKind::death},
+      {"link", FaultKind::link},     {"stuck", FaultKind::stuck}};
   FaultSpec s;
   s.text = text;
   const auto colon = text.find(':');
   const std::string kind = text.substr(0, colon);
   const auto it = kinds.find(kind);
   if (it == kinds.end()) {
-    bad(text, "unknown fault kind '" + kind + "' (loss|burst|delay|dup|reorder|corrupt|babble|silence|death|link)");
+    bad(text,
+        "unknown fault kind '" + kind + "' (loss|burst|delay|dup|reorder|corrupt|babble|silence|death|link|stuck)");
   }
   s.kind = it->second;
   std::string rest = colon == std::string::npos ? std::string() : text.substr(colon + 1);
@@ -88,6 +89,11 @@ FaultSpec parse_fault(const std::string& text) {
       s.for_s = number(text, k, v, 0.0, 1e9);
     } else if (k == "node") {
       s.node = static_cast<int>(number(text, k, v, 0.0, 4.0));
+      if (static_cast<double>(s.node) != std::stod(v)) bad(text, "node must be a whole number (0 cavitator, 1-4 fins)");
+    } else if (k == "pos") {
+      if (v == "last") s.neutral = false;
+      else if (v == "neutral") s.neutral = true;
+      else bad(text, "pos must be last|neutral, got '" + v + "'");
     } else {
       bad(text, "unknown key '" + k + "'");
     }
@@ -179,6 +185,7 @@ void FaultInjector::process(int d, const CanFrame& in, long k, std::vector<CanFr
       case FaultKind::silence:
       case FaultKind::death:
       case FaultKind::link:
+      case FaultKind::stuck:
         break;
     }
   }
@@ -252,6 +259,15 @@ bool FaultInjector::actuator_dead(int i, long k) const {
     if (s.kind == FaultKind::death && s.node == i && static_cast<double>(k) * dt_s_ + 1e-12 >= s.at_s) return true;
   }
   return false;
+}
+
+int FaultInjector::actuator_stuck(int i, long k) const {
+  for (const FaultSpec& s : specs_) {
+    if (s.kind == FaultKind::stuck && s.node == i && static_cast<double>(k) * dt_s_ + 1e-12 >= s.at_s) {
+      return s.neutral ? 2 : 1;
+    }
+  }
+  return 0;
 }
 
 FaultCounters FaultInjector::counters() const {

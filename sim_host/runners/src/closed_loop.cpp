@@ -257,6 +257,10 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
     s.extra["can"]["firmware"]["feedback_used"] = nc.feedback_used;
     s.extra["can"]["firmware"]["feedback_resends"] = nc.feedback_resends;
   }
+  if (cfg.firmware.node.actuator_fault_ms > 0.0) {
+    const svfc::app::ActuatorFailures f = node.actuator_failures();
+    s.extra["can"]["firmware"]["failed_actuators"] = {{"mask", f.failed}, {"silent", f.silent}, {"stuck", f.stuck}};
+  }
   s.extra["can"]["actuator_nodes"] = {{"accepted", nodes.counters().accepted},
                                       {"keepalives", nodes.counters().keepalives},
                                       {"timeouts_to_neutral", nodes.counters().timeouts}};

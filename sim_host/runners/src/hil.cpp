@@ -143,6 +143,8 @@ struct Accounting {
   std::uint64_t to_dead_nodes = 0;  ///< Frames for actuator nodes that had died (fault injection).
   std::uint64_t status_frames_received = 0;
   std::uint64_t status_frames_intrusion = 0;  ///< FC_STATUS frames with the intrusion flag set.
+  int failed_actuator = 0;                    ///< The last FC_STATUS's ActuatorFailed code (protocol.hpp).
+  double failed_actuator_first_s = -1.0;      ///< When an FC_STATUS first reported one (-1: never).
   std::uint64_t drain_budget_hits = 0;        ///< Drains that used their whole budget (a flood).
   std::uint64_t sync_sent = 0, sync_received = 0;  ///< Authentication: freshness-sync frames (both ways).
   long firmware_rejected_last_status = 0;
@@ -323,7 +325,7 @@ class HilSession {
         if (named_now || late) ++acc_.fw_received;
         if (late) ++acc_.fw_late;
         meter_.record(f, kind_of(f));
-        if (f.id == can::kFirmwareStatusId) note_status(f);
+        if (f.id == can::kFirmwareStatusId) note_status(f, t);
         if (can::is_actuator_id(f.id) && !saw_command_) {
           saw_command_ = true;
           latency_ns_.add(mono_ns() - sensor_sent_ns_);
@@ -405,13 +407,17 @@ class HilSession {
                                                                                               : FrameKind::actuator;
   }
 
-  void note_status(const CanFrame& f) {
+  void note_status(const CanFrame& f, double t) {
     can::FirmwareStatus st;
     std::uint8_t c = 0;
     if (can::decode(f, st, c) == svfc::Status::ok) {
       acc_.firmware_rejected_last_status = st.rx_rejected;
       ++acc_.status_frames_received;
       if ((st.mode & can::kModeIntrusion) != 0) ++acc_.status_frames_intrusion;
+      acc_.failed_actuator = st.failed_actuator;
+      if (st.failed_actuator != can::kNoFailedActuator && acc_.failed_actuator_first_s < 0.0) {
+        acc_.failed_actuator_first_s = t;
+      }
       last_status_ns_ = mono_ns();
     }
   }
@@ -438,6 +444,9 @@ class HilSession {
     nodes_.tick(t);
     for (int i = 0; i < 5; ++i) {
       if (faults_.actuator_dead(i, k)) loop_.freeze_actuator(i);
+      const int stuck = faults_.actuator_stuck(i, k);
+      if (stuck == 1) loop_.freeze_actuator(i);
+      if (stuck == 2) loop_.freeze_actuator_at_neutral(i);
     }
     StepRecord rec = loop_.record(t, reference_.at(t).x1d_rad);
     if (ack != nullptr) {
@@ -654,6 +663,11 @@ class HilSession {
     if (acc_.feedback_sent > 0) can["accounting"]["simulator_to_firmware"]["feedback_sent"] = acc_.feedback_sent;
     can["firmware_rx_rejected_last_status"] = acc_.firmware_rejected_last_status;
     can["firmware_intrusion_status_frames"] = acc_.status_frames_intrusion;
+    {
+      static constexpr const char* kFailed[8] = {"none", "cavitator", "fin1", "fin2", "fin3", "fin4", "?", "several"};
+      can["firmware_failed_actuator"] = {{"last_status", kFailed[acc_.failed_actuator & 7]},
+                                         {"first_reported_s", acc_.failed_actuator_first_s}};
+    }
     can["drain_budget_hits"] = acc_.drain_budget_hits;
     can["sensor_node"] = {{"spoofed", sensor_.rejects().of(svfc::Status::spoofed)}};
     if (auth_.on()) {

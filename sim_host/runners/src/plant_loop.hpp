@@ -37,6 +37,7 @@ class PlantLoop {
 
   /// Actuator i stops where it is (fault injection: a dead actuator node).
   void freeze_actuator(int i) { actuators_.freeze(i); }
+  void freeze_actuator_at_neutral(int i) { actuators_.freeze_at_neutral(i); }
 
   /// The plant's fields of the record of step t: attitude, rates, the reference, the true H Mf and the
   /// actuators' deflections at t with their limit flags (slew: over the period that ended at t).

@@ -583,6 +583,16 @@ Registry<C> build_firmware_registry() {
   r.add(flag_key<C>("node.actuator_feedback",
                     "use the actuators' position reports (ACT_FB) as measured deflections (on/off)",
                     SVFC_REF(node.actuator_feedback)));
+  r.add(number_key<C>(
+      "node.actuator_fault_ms",
+      "an actuator whose position reports stop, or stay still and more than node.actuator_fault_rad from where "
+      "the controller's servo model expects it, this long is declared failed and flown around (needs "
+      "allocation.mode = constrained and the reports, actuator.feedback_ms); 0: off",
+      SVFC_REF(node.actuator_fault_ms), non_negative()));
+  r.add(number_key<C>("node.actuator_fault_rad",
+                      "how far a position report may be from where the controller expects the actuator without "
+                      "counting against it (node.actuator_fault_ms)",
+                      SVFC_REF(node.actuator_fault_rad), positive()));
   r.add(choice_key<C, app::SpoofResponse>(
       "node.spoof_response",
       "a frame on one of the firmware's own command IDs is counted as spoofed and flagged in FC_STATUS (alarm); "
@@ -668,6 +678,8 @@ app::NodeConfig node_config(const FirmwareConfig& c) {
   n.safe_command_rad = c.node.safe_command_rad;
   n.deadband_lsb = static_cast<std::uint32_t>(c.node.deadband_lsb);
   n.use_feedback = c.node.actuator_feedback;
+  n.fault.steps = c.node.actuator_fault_ms > 0.0 ? steps(c.node.actuator_fault_ms) : 0U;
+  n.fault.away_rad = c.node.actuator_fault_rad;
   n.spoof_response = c.node.spoof_response;
   return n;
 }
@@ -694,13 +706,20 @@ std::optional<Error> check(const FirmwareConfig& c) {
   for (const auto& [key, ms] :
        {std::pair{"node.keepalive_ms", c.node.keepalive_ms}, std::pair{"node.status_ms", c.node.status_ms},
         std::pair{"node.sensor_timeout_ms", c.node.sensor_timeout_ms},
-        std::pair{"node.failsafe_ms", c.node.failsafe_ms}, std::pair{"node.coast_ms", c.node.coast_ms}}) {
+        std::pair{"node.failsafe_ms", c.node.failsafe_ms}, std::pair{"node.coast_ms", c.node.coast_ms},
+        std::pair{"node.actuator_fault_ms", c.node.actuator_fault_ms}}) {
     if (ms * 1e-3 / c.controller.dt_s > 2147483647.0) {
       return Error{key, "is more than 2^31 control periods", {}};
     }
   }
   if (c.node.failsafe_ms < c.node.sensor_timeout_ms) {
     return Error{"node.failsafe_ms", "must not be shorter than node.sensor_timeout_ms", {}};
+  }
+  if (c.node.actuator_fault_ms > 0.0 && c.controller.allocation != core::AllocationMode::constrained) {
+    return Error{"node.actuator_fault_ms",
+                 "needs allocation.mode = constrained (the exact allocation has no limits to fly around a failed "
+                 "actuator)",
+                 {}};
   }
   const char* bad = nullptr;
   if (core::check(c.controller, &bad) != Status::ok) {

@@ -33,6 +33,14 @@
 // use_feedback says, a report that the actuator has gone to neutral on its own timeout (TimedOut) while the
 // node holds a command for it, outside failsafe, makes the next step repeat the held command to that actuator
 // at once (a keepalive, counted as feedback_resends), unless a frame went to it in the last step (in flight).
+// Failed actuators (docs/model.md 5.8; NodeConfig::fault.steps != 0; not in a constrained-flash build): an
+// actuator whose reports stop for fault.steps after it has reported (its node fell silent; not while every
+// actuator is silent: that is the bus), or whose reports for that long stay more than fault.away_rad from
+// where the controller expects it (its servo model, Controller::expected_deflection_rad) and within a
+// quarter of fault.away_rad of each other (stuck: a servo slower than its model still moves; not checked
+// in failsafe or on a report of its own timeout), is declared failed at its last reported position, once
+// and for good: the controller flies without it (Controller::fail_actuators), FC_STATUS carries it
+// (ActuatorFailed; a status frame goes out at once, like the intrusion's), actuator_failures() counts it.
 // Spoofing (docs/model.md 5.2): no CAN controller or SocketCAN socket receives its own frames, so a frame on
 // one of the node's own IDs (ACT_CMD_*, FC_STATUS) comes from another transmitter. It is rejected as
 // Status::spoofed, sets FC_STATUS.Mode's intrusion bit until the next status frame (the first one after a
@@ -47,6 +55,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <type_traits>
 
 #include "svfc/core/controller.hpp"
 #include "svfc/core/reference_generator.hpp"
@@ -73,14 +82,29 @@ enum class Mode : std::uint8_t { normal = 0, degraded = 1, failsafe = 2, coastin
 
 enum class SpoofResponse : std::uint8_t { alarm = 0, reassert = 1 };
 
+/// NodeConfig::fault: the failure detection of the header's "Failed actuators".
+struct ActuatorFaultConfig {
+  /// How long an actuator may be silent, or away from where it should be, before it is declared failed;
+  /// 0: off. Needs the constrained allocation (config_status()).
+  std::uint32_t steps = 0;
+  /// How far a report may be from where the controller expects the actuator (rad) without counting against it.
+  double away_rad = 0.01;
+};
+/// What a constrained-flash build has in its place: no failure detection.
+struct NoActuatorFaultConfig {
+  static constexpr std::uint32_t steps = 0;
+  static constexpr double away_rad = 0.01;
+};
+
 struct NodeConfig {
   std::uint32_t keepalive_steps = 50;       ///< Longest actuator silence (50 ms at 1 kHz).
   std::uint32_t status_steps = 100;         ///< Status frame period (100 ms at 1 kHz).
   std::uint32_t sensor_timeout_steps = 20;  ///< Older samples are not used; the command is held (degraded).
   std::uint32_t failsafe_steps = 100;       ///< Degraded this long: failsafe (100 ms at 1 kHz).
   /// Longest flight on the controller's prediction (coasting), in steps since the last sample; 0: off. Either
-  /// way a step without a new sample re-uses the last one for sensor_timeout_steps; then it coasts, or holds. A constrained-flash build
-  /// (core::kConstrainedFlash) has no coasting: config_status() refuses a non-zero value there.
+  /// way a step without a new sample re-uses the last one for sensor_timeout_steps; then it coasts, or holds.
+  /// A constrained-flash build (core::kConstrainedFlash) has no coasting: config_status() refuses a non-zero
+  /// value there.
   std::uint32_t coast_steps = 0;
   /// On an event, an actuator gets a frame only when its quantised command (LSB of ACT_CMD, 1e-5 rad) differs
   /// from the last one sent to it by at least this many LSB; 0 sends every actuator on every event.
@@ -94,6 +118,9 @@ struct NodeConfig {
   /// the next step, outside failsafe). A constrained-flash build (core::kConstrainedFlash) has alarm only:
   /// config_status() refuses reassert there.
   SpoofResponse spoof_response = SpoofResponse::alarm;
+  /// Failure detection on the position reports (the header's "Failed actuators"; ActuatorFaultConfig). A
+  /// constrained-flash build has none (an empty NoActuatorFaultConfig).
+  [[no_unique_address]] std::conditional_t<core::kConstrainedFlash, NoActuatorFaultConfig, ActuatorFaultConfig> fault{};
 };
 
 /// What one control step did.
@@ -139,6 +166,42 @@ inline constexpr std::size_t kMaxStepFrames = hal::can::kActuatorCount + 1;
 /// ever cut (vcan has no bit rate).
 inline constexpr std::size_t kPollBudget = 64;
 
+/// The failure detection's findings (the header's "Failed actuators"): the actuators declared failed (bit i:
+/// actuator i), and how many by each sign.
+struct ActuatorFailures {
+  std::uint8_t failed = 0;
+  std::uint32_t silent = 0, stuck = 0;
+};
+
+/// What the failure detection keeps (ControlNode::watch_actuators), bit i for actuator i.
+struct ActuatorWatch {
+  ActuatorFailures found{};
+  std::uint8_t fresh = 0;      ///< A report arrived since the last step.
+  std::uint8_t timed_out = 0;  ///< One of those said the actuator went to neutral on its own timeout.
+  std::uint8_t seen = 0;       ///< It has reported at least once.
+  std::uint8_t away = 0;       ///< Its reports are away from where it should be and still, since away_since_step.
+  std::array<std::uint64_t, hal::can::kActuatorCount> last_report_step{}, away_since_step{};
+  std::array<double, hal::can::kActuatorCount> away_at_rad{};  ///< The report at away_since_step.
+  bool new_failure = false;  ///< A failure was declared since the last status frame decision.
+  /// Whether a failure was declared since the last call (and clears it).
+  bool take_new_failure() noexcept {
+    const bool n = new_failure;
+    new_failure = false;
+    return n;
+  }
+  /// A valid report of actuator i arrived.
+  void report(std::uint8_t i, bool timed_out_report) noexcept {
+    fresh = static_cast<std::uint8_t>(fresh | (1U << i));
+    if (timed_out_report) timed_out = static_cast<std::uint8_t>(timed_out | (1U << i));
+  }
+};
+/// What a constrained-flash build keeps in its place: nothing.
+struct NoActuatorWatch {
+  static constexpr ActuatorFailures found{};
+  static constexpr bool take_new_failure() noexcept { return false; }
+  void report(std::uint8_t, bool) noexcept {}
+};
+
 template <typename T> class ControlNode {
  public:
   ControlNode(const core::ControllerConfig& cfg, const NodeConfig& node, hal::CanBus& bus,
@@ -164,6 +227,11 @@ template <typename T> class ControlNode {
   [[nodiscard]] Status config_status() const noexcept {
     if (core::kConstrainedFlash && (node_.spoof_response != SpoofResponse::alarm || node_.coast_steps != 0)) {
       return Status::invalid_config;
+    }
+    if constexpr (!core::kConstrainedFlash) {
+      if (node_.fault.steps != 0 && (!controller_.reconfigurable() || !(node_.fault.away_rad > 0.0))) {
+        return Status::invalid_config;
+      }
     }
     return controller_.config_status();
   }
@@ -245,6 +313,9 @@ template <typename T> class ControlNode {
     attempted_ = 0;
     deadline_us_ = tx_deadline_us;
     ++counters_.steps;
+    if constexpr (!core::kConstrainedFlash) {
+      if (node_.fault.steps != 0) watch_actuators(watch_, k);
+    }
     const bool coasting_on = !core::kConstrainedFlash && node_.coast_steps != 0;
     const bool fresh = have_sample_ && k - sample_step_ <= node_.sensor_timeout_steps;
     bool good = false;
@@ -324,7 +395,9 @@ template <typename T> class ControlNode {
     }
     // The first intrusion since the last status frame raises one at once (within the status period's
     // budget: at most one extra frame per period).
-    const bool raise = intrusion_ && !intrusion_reported_ && status_sent_;
+    // A new failed actuator raises one too (at most one per failure: once per actuator and flight).
+    const bool failed_now = watch_.take_new_failure();
+    const bool raise = ((intrusion_ && !intrusion_reported_) || failed_now) && status_sent_;
     // Status on its period, by the clock: a step index that jumps (skipped periods) still gets its frame.
     if (node_.status_steps != 0 && (!status_sent_ || k - last_status_step_ >= node_.status_steps)) {
       send_status(out);
@@ -346,6 +419,8 @@ template <typename T> class ControlNode {
   void set_reference_origin(std::uint64_t k) noexcept { origin_step_ = k; }
 
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
+  /// What the failure detection found (none in a constrained-flash build).
+  [[nodiscard]] ActuatorFailures actuator_failures() const noexcept { return watch_.found; }
   /// Rejections counted below the node (the authentication layer, hal/can/secured.hpp) that FC_STATUS's
   /// rx_rejected includes; the counts must outlive the node. Null: the node's own only.
   void set_extra_rejects(const RejectCounts* extra) noexcept { extra_rejects_ = extra; }
@@ -458,6 +533,54 @@ template <typename T> class ControlNode {
     }
   }
 
+  /// The failure detection of the header's "Failed actuators", at the start of step k: the reports since the
+  /// last step against the command in force, each reporting actuator's silence, and a new failure handed to
+  /// the controller. O(actuators); a failure costs Controller::fail_actuators() once.
+  template <typename Watch> [[gnu::noinline]] void watch_actuators(Watch& w, std::uint64_t k) noexcept {
+    const std::uint8_t fresh = w.fresh;
+    w.fresh = 0;
+    std::uint8_t silent = 0, stuck = 0, reporting = 0;
+    for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
+      const auto bit = static_cast<std::uint8_t>(1U << i);
+      if ((w.found.failed & bit) != 0U) continue;
+      if ((fresh & bit) != 0U) {
+        w.seen = static_cast<std::uint8_t>(w.seen | bit);
+        w.last_report_step[i] = k;
+        const double expected = static_cast<double>(controller_.expected_deflection_rad()(i));
+        const bool away = std::abs(fb_rad_[i] - expected) > node_.fault.away_rad;
+        if (!away || !have_command_ || mode_ == Mode::failsafe || (w.timed_out & bit) != 0U) {
+          w.away = static_cast<std::uint8_t>(w.away & ~bit);
+        } else if ((w.away & bit) == 0U || std::abs(fb_rad_[i] - w.away_at_rad[i]) > 0.25 * node_.fault.away_rad) {
+          // Away and still: a surface that moves (a slower servo than the model) starts the count again.
+          w.away = static_cast<std::uint8_t>(w.away | bit);
+          w.away_since_step[i] = k;
+          w.away_at_rad[i] = fb_rad_[i];
+        }
+      }
+      if ((w.seen & bit) == 0U) continue;
+      if (k - w.last_report_step[i] >= node_.fault.steps) {
+        silent = static_cast<std::uint8_t>(silent | bit);
+      } else {
+        reporting = static_cast<std::uint8_t>(reporting | bit);
+        if ((w.away & bit) != 0U && k - w.away_since_step[i] >= node_.fault.steps) {
+          stuck = static_cast<std::uint8_t>(stuck | bit);
+        }
+      }
+    }
+    w.timed_out = 0;
+    // Every reporting actuator silent at once is the bus or this node's receiver, not the actuators: a
+    // silence counts only while another actuator still reports.
+    if (reporting == 0) silent = 0;
+    if ((silent | stuck) == 0) return;
+    w.found.silent += static_cast<std::uint32_t>(std::popcount(silent));
+    w.found.stuck += static_cast<std::uint32_t>(std::popcount(stuck));
+    w.found.failed = static_cast<std::uint8_t>(w.found.failed | silent | stuck);
+    w.new_failure = true;
+    core::Vec5<T> at;
+    for (Eigen::Index i = 0; i < 5; ++i) at(i) = T(fb_rad_[static_cast<std::size_t>(i)]);
+    (void)controller_.fail_actuators(w.found.failed, at);
+  }
+
   /// A position report (ACT_FB): validate, count, keep the deflection for the next step. O(1).
   void on_feedback(const hal::CanFrame& f) noexcept {
     hal::can::ActuatorFeedback fb{};
@@ -475,6 +598,7 @@ template <typename T> class ControlNode {
     fb_rad_[fb.index] = fb.deflection_rad;
     fb_fresh_ = static_cast<std::uint8_t>(fb_fresh_ | (1U << fb.index));
     if (fb.timed_out) fb_neutral_ = static_cast<std::uint8_t>(fb_neutral_ | (1U << fb.index));
+    watch_.report(fb.index, fb.timed_out);
   }
 
   /// A keepalive (its held command, flagged) to each actuator not addressed this step and silent for
@@ -524,13 +648,13 @@ template <typename T> class ControlNode {
   void send_status(StepOutcome& out) noexcept {
     hal::can::FirmwareStatus st;
     st.last_status = last_status_;
-    st.mode = static_cast<std::uint8_t>((static_cast<unsigned>(mode_) << hal::can::kModeNodeShift) |
-                                        (trigger_enabled_ ? hal::can::kModeTriggerEnabled : 0U) |
-                                        (last_status_ == Status::sample_stale ? hal::can::kModeSampleStale : 0U) |
-                                        (last_status_ != Status::ok && mode_ != Mode::coasting
-                                             ? hal::can::kModeHolding
-                                             : 0U) |
-                                        (intrusion_ ? hal::can::kModeIntrusion : 0U));
+    st.mode = static_cast<std::uint8_t>(
+        (static_cast<unsigned>(mode_) << hal::can::kModeNodeShift) |
+        (trigger_enabled_ ? hal::can::kModeTriggerEnabled : 0U) |
+        (last_status_ == Status::sample_stale ? hal::can::kModeSampleStale : 0U) |
+        (last_status_ != Status::ok && mode_ != Mode::coasting ? hal::can::kModeHolding : 0U) |
+        (intrusion_ ? hal::can::kModeIntrusion : 0U));
+    st.failed_actuator = hal::can::failed_actuator_code(watch_.found.failed);
     st.events = static_cast<std::uint16_t>(counters_.events & 0xFFFFU);
     const std::uint32_t rej = counters_.rejects.total() + (extra_rejects_ != nullptr ? extra_rejects_->total() : 0U);
     st.rx_rejected = static_cast<std::uint16_t>(rej > 0xFFFFU ? 0xFFFFU : rej);
@@ -599,6 +723,7 @@ template <typename T> class ControlNode {
   std::uint64_t deadline_us_ = hal::kNoDeadline;
   std::array<hal::CanFrame, kMaxStepFrames> sent_{};
   std::size_t sent_count_ = 0;
+  [[no_unique_address]] std::conditional_t<core::kConstrainedFlash, NoActuatorWatch, ActuatorWatch> watch_{};
 };
 
 }  // namespace svfc::app

@@ -29,7 +29,9 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <type_traits>
 
+#include "svfc/core/controller_config.hpp"
 #include "svfc/core/math.hpp"
 #include "svfc/model/hydrodynamics.hpp"
 
@@ -110,6 +112,34 @@ inline Eigen::Matrix<double, 5, 4> right_inverse(const Eigen::Matrix<double, 4, 
   return inv;
 }
 
+/// right_inverse() of the rows of `rows_mask` (bit j: row j) taken in ascending order: column j of the result
+/// serves row j, the other rows' columns are zero; `full_rank` as right_inverse()'s. O(rows^2 x 5).
+inline Eigen::Matrix<double, 5, 4> subset_inverse(const Eigen::Matrix<double, 4, 5>& e, std::uint8_t rows_mask,
+                                                  bool& full_rank) noexcept {
+  Eigen::Matrix<double, 4, 5> g = Eigen::Matrix<double, 4, 5>::Zero();
+  int row_of[4] = {};
+  int k = 0;
+  for (int j = 0; j < 4; ++j) {
+    if (((rows_mask >> j) & 1U) == 0U) continue;
+    g.row(k) = e.row(j);
+    row_of[k++] = j;
+  }
+  const Eigen::Matrix<double, 5, 4> gi = right_inverse(g, k, full_rank);
+  Eigen::Matrix<double, 5, 4> inv = Eigen::Matrix<double, 5, 4>::Zero();
+  for (int i = 0; i < k; ++i) inv.col(row_of[i]) = gi.col(i);
+  return inv;
+}
+
+/// What PrioritizedAllocation::fail() keeps.
+template <typename T> struct FailedColumns {
+  std::uint8_t failed = 0;                 ///< Bit i: actuator i taken out.
+  std::uint8_t served = 0x0F;              ///< Bit j: Axis j served (all, nominally).
+  Vec5<T> fixed = Vec5<T>::Zero();         ///< Where the failed actuators stay (effective inputs).
+  Vec4<T> fixed_effect = Vec4<T>::Zero();  ///< E fixed, taken off the demand.
+};
+/// What a constrained-flash build keeps in its place: nothing.
+struct NoFailedColumns {};
+
 template <typename T> class PrioritizedAllocation {
  public:
   /// Redistribution passes per axis at most (each one freezes at least one more actuator).
@@ -129,6 +159,65 @@ template <typename T> class PrioritizedAllocation {
     }
   }
 
+  /// Reconfiguration around failed actuators (docs/model.md 4.2 "Failed actuators"; not in a constrained-flash
+  /// build, where it returns 0 and changes nothing). The actuators of `failed` (bit i: actuator i) stay at
+  /// `fixed` (effective inputs, as allocate() returns them: sin(delta_c) for the cavitator): allocate() returns
+  /// them there, takes their contribution E fixed off every demand, and serves the axes with the other columns
+  /// only. The axes are admitted in priority order while the remaining columns move each of them independently
+  /// of those admitted before (the Gram matrix of their rows stays positive definite); an axis that is not
+  /// admitted is not served (achieved 0). Without the cavitator, pitch and heave are both the fins' vertical
+  /// force, so the second of them in the priority goes. `failed` = 0 restores the nominal allocation. Returns
+  /// the axes served (bit j: Axis j). Cost: one right inverse per axis (double, O(rows^2 x 5) each).
+  std::uint8_t fail(std::uint8_t failed, const Vec5<T>& fixed) noexcept {
+    if constexpr (kConstrainedFlash) {
+      (void)failed;
+      (void)fixed;
+      return 0;
+    } else {
+      const auto all = static_cast<std::uint8_t>((1U << rows_) - 1U);
+      f_.failed = static_cast<std::uint8_t>(failed & 0x1FU);
+      Eigen::Matrix<double, 4, 5> free = e_;
+      Eigen::Matrix<double, 5, 1> fixed_d = Eigen::Matrix<double, 5, 1>::Zero();
+      for (Eigen::Index i = 0; i < 5; ++i) {
+        if (((f_.failed >> i) & 1U) == 0U) continue;
+        free.col(i).setZero();
+        fixed_d(i) = static_cast<double>(fixed(i));
+      }
+      f_.fixed = fixed_d.cast<T>();
+      f_.fixed_effect = (e_ * fixed_d).cast<T>();
+      f_.served = f_.failed == 0 ? all : std::uint8_t{0};
+      if (f_.failed != 0) {
+        for (Axis axis : priority_) {
+          const auto j = static_cast<unsigned>(axis);
+          if (static_cast<int>(j) >= rows_) continue;
+          bool spans = false;
+          const auto trial = static_cast<std::uint8_t>(f_.served | (1U << j));
+          (void)subset_inverse(free, trial, spans);
+          if (spans) f_.served = trial;
+        }
+      }
+      bool spans = false;
+      inverse_ = (f_.failed == 0 ? right_inverse(e_, rows_, spans) : subset_inverse(free, f_.served, spans))
+                     .template cast<T>();
+      return f_.served;
+    }
+  }
+  /// The actuators fail() took out (bit i), and the axes it serves (bit j: Axis j; 0x0F nominally).
+  [[nodiscard]] std::uint8_t failed() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return 0;
+    } else {
+      return f_.failed;
+    }
+  }
+  [[nodiscard]] std::uint8_t served() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return 0x0F;
+    } else {
+      return f_.served;
+    }
+  }
+
   [[nodiscard]] bool full_rank() const noexcept { return full_rank_; }
   [[nodiscard]] const Eigen::Matrix<T, 5, 4>& pseudo_inverse() const noexcept { return inverse_; }
   /// The travel limits of the effective inputs (sin(travel) for the cavitator).
@@ -136,12 +225,15 @@ template <typename T> class PrioritizedAllocation {
 
   [[nodiscard]] Allocation<T> allocate(const Vec4<T>& demand) const noexcept {
     Allocation<T> a;
-    for (Axis axis : priority_) {
-      const auto j = static_cast<Eigen::Index>(axis);
-      if (j >= rows_) continue;  // the heave axis of a 3-row allocator
-      const T s = add_scaled(inverse_.col(j) * demand(j), a.u);
-      a.achieved(j) = s;
-      if (redistribute_ && s < T(1) && demand(j) != T(0)) redistribute(j, demand(j), a);
+    if constexpr (!kConstrainedFlash) {
+      if (f_.failed != 0) {
+        a.u = f_.fixed;
+        serve(demand - f_.fixed_effect, a);
+      } else {
+        serve(demand, a);
+      }
+    } else {
+      serve(demand, a);
     }
     for (Eigen::Index i = 0; i < 5; ++i) {
       if (at_travel(a.u, i)) a.saturated = static_cast<std::uint8_t>(a.saturated | (1U << i));
@@ -150,6 +242,23 @@ template <typename T> class PrioritizedAllocation {
   }
 
  private:
+  /// The axes in priority order, each added to a.u as far as travel allows (and redistributed).
+  void serve(const Vec4<T>& demand, Allocation<T>& a) const noexcept {
+    for (Axis axis : priority_) {
+      const auto j = static_cast<Eigen::Index>(axis);
+      if (j >= rows_) continue;  // the heave axis of a 3-row allocator
+      if constexpr (!kConstrainedFlash) {
+        if (((f_.served >> j) & 1U) == 0U) {  // an axis the actuators left cannot move on its own (fail())
+          a.achieved(j) = T(0);
+          continue;
+        }
+      }
+      const T s = add_scaled(inverse_.col(j) * demand(j), a.u);
+      a.achieved(j) = s;
+      if (redistribute_ && s < T(1) && demand(j) != T(0)) redistribute(j, demand(j), a);
+    }
+  }
+
   [[nodiscard]] bool at_travel(const Vec5<T>& u, Eigen::Index i) const noexcept {
     using std::abs;
     return abs(u(i)) >= limit_(i) * T(0.9999);
@@ -173,11 +282,18 @@ template <typename T> class PrioritizedAllocation {
     T unmet = T(1) - a.achieved(j);  // fraction of demand_j still to serve
     for (int pass = 0; pass < kMaxRedistributions && unmet > T(0); ++pass) {
       Eigen::Matrix<double, 4, 5> free = e_;
+      std::uint8_t failed = 0;
+      if constexpr (!kConstrainedFlash) failed = f_.failed;
       for (Eigen::Index i = 0; i < 5; ++i) {
-        if (at_travel(a.u, i)) free.col(i).setZero();
+        if (at_travel(a.u, i) || ((failed >> i) & 1U) != 0U) free.col(i).setZero();
       }
       bool spans = false;
-      const Eigen::Matrix<double, 5, 4> inv = right_inverse(free, rows_, spans);
+      Eigen::Matrix<double, 5, 4> inv;
+      if constexpr (!kConstrainedFlash) {
+        inv = failed == 0 ? right_inverse(free, rows_, spans) : subset_inverse(free, f_.served, spans);
+      } else {
+        inv = right_inverse(free, rows_, spans);
+      }
       if (!spans) return;  // the free actuators cannot move this axis alone
       const Vec5<T> d = inv.col(j).cast<T>() * (unmet * demand_j);
       const T s = add_scaled(d, a.u);
@@ -194,6 +310,7 @@ template <typename T> class PrioritizedAllocation {
   bool full_rank_ = false;
   Eigen::Matrix<T, 5, 4> inverse_;
   Vec5<T> limit_;
+  [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoFailedColumns, FailedColumns<T>> f_{};
 };
 
 }  // namespace svfc::core

@@ -77,6 +77,13 @@ template <typename T> struct CoastState {
 };
 /// What a constrained-flash build keeps in its place: nothing.
 struct NoCoastState {};
+/// What fail_actuators() keeps.
+template <typename T> struct FailedActuators {
+  std::uint8_t failed = 0;           ///< Bit i: actuator i out.
+  Vec5<T> at_rad = Vec5<T>::Zero();  ///< Where they stay.
+};
+/// What a constrained-flash build keeps in its place: nothing.
+struct NoFailedActuators {};
 
 template <typename T> class Controller {
  public:
@@ -182,9 +189,9 @@ template <typename T> class Controller {
     const Mat3<T> h_dot = model::euler_rate_matrix_derivative(trig, x1_dot.x(), x1_dot.y());
     T pitch_share = T(1);
     if (governor_.active()) pitch_share = govern(ref_in, m);
-    const Reference<T>& ref = reentry_active() ? reentered(governor_.active() ? governed_ : ref_in, m)
-                              : governor_.active()    ? governed_
-                                                      : ref_in;
+    const Reference<T>& ref = reentry_active()     ? reentered(governor_.active() ? governed_ : ref_in, m)
+                              : governor_.active() ? governed_
+                                                   : ref_in;
     const Vec3<T> e1 = wrap(m.euler_rad - ref.x1d_rad);
     const Vec3<T> e2 = x1_dot - ref.x1d_dot_rad_s;
     const Vec3<T> f =
@@ -205,6 +212,9 @@ template <typename T> class Controller {
       for (Eigen::Index i = 0; i < 5; ++i) {
         if ((m.deflection_valid >> i) & 1U) servo_.measured(i, m.deflection_rad(i));
       }
+    }
+    if constexpr (!kConstrainedFlash) {
+      if (fa_.failed != 0) hold_failed();
     }
     // The deflection there at t_k: the servo model's, or (ideal servos) the command in force until now.
     out.u_applied_rad = ideal_servos_ ? out.u_rad : servo_.deflection_rad();
@@ -244,15 +254,15 @@ template <typename T> class Controller {
   /// One control step without a sample (a sensor outage, docs/model.md 5.7 "Coasting"): the state the last
   /// step saw (the conditioned measurement, or the sample) is advanced by `periods` periods (the first call of
   /// an outage: the sample's age; then 1) on the firmware's own 6-DOF model (model/rigid_body.hpp, one RK4
-  /// step per period) with the deflection in force (the servo model's, or the
-  /// command) and the observer's disturbance estimate held as a body acceleration (H^-1 z2), and step() runs
-  /// on that prediction as on a sample: the law, the allocation, the trigger and the servo model as usual,
-  /// the observer holding its estimate (not stepped; Observer::hold), the conditioning bypassed (its state set to the
-  /// prediction, so the first sample after the outage is its innovation). Repeated calls integrate from the previous prediction. Before any accepted
-  /// step, or in a constrained-flash build, it only holds (Status::sample_stale). The prediction's error grows
-  /// with the outage (the model's error, the disturbance's change): the caller bounds how long it coasts
-  /// (NodeConfig::coast_steps). Cost: four 6-DOF derivatives (sin/cos, tan, planing) per period and one
-  /// step().
+  /// step per period) with the deflection in force (the servo model's, or the command) and the observer's
+  /// disturbance estimate held as a body acceleration (H^-1 z2), and step() runs on that prediction as on a
+  /// sample: the law, the allocation, the trigger and the servo model as usual, the observer holding its
+  /// estimate (not stepped; Observer::hold), the conditioning bypassed (its state set to the prediction, so
+  /// the first sample after the outage is its innovation). Repeated calls integrate from the previous
+  /// prediction. Before any accepted step, or in a constrained-flash build, it only holds
+  /// (Status::sample_stale). The prediction's error grows with the outage (the model's error, the
+  /// disturbance's change): the caller bounds how long it coasts (NodeConfig::coast_steps). Cost: four 6-DOF
+  /// derivatives (sin/cos, tan, planing) per period and one step().
   [[nodiscard]] const StepResult<T>& coast(const Reference<T>& ref, std::uint32_t periods = 1) noexcept {
     if constexpr (kConstrainedFlash) {
       held_.event = false;
@@ -297,6 +307,45 @@ template <typename T> class Controller {
     held_ = StepResult<T>{};
   }
 
+  /// Flies without the actuators of `failed` (bit i: actuator i; docs/model.md 5.8 "Failed actuators"), which
+  /// stay at `at_rad` (deflections, rad: where they were last seen): the constrained allocation serves the axes
+  /// the others can still move (PrioritizedAllocation::fail()), and the servo model of a failed actuator is
+  /// held at its position, so that the observer sees the acceleration it really gives. `failed` = 0 restores
+  /// the nominal allocation. Returns the axes served (bit j: Axis j), or 0 without a change when the
+  /// allocation is the exact one (allocation.mode = exact has no limits to fly around) or in a
+  /// constrained-flash build. Cost: PrioritizedAllocation::fail(), once.
+  std::uint8_t fail_actuators(std::uint8_t failed, const Vec5<T>& at_rad) noexcept {
+    if constexpr (kConstrainedFlash) {
+      (void)failed;
+      (void)at_rad;
+      return 0;
+    } else {
+      using std::sin;
+      if (!constrained_) return 0;
+      fa_.failed = static_cast<std::uint8_t>(failed & 0x1FU);
+      fa_.at_rad = at_rad;
+      Vec5<T> effective = at_rad;
+      effective(0) = sin(at_rad(0));  // the allocation's effective input of the cavitator
+      return constrained_allocator_.fail(fa_.failed, effective);
+    }
+  }
+  /// Where the controller expects the actuators to be at the next step (rad): its servo model's deflection, or
+  /// (ideal servos) the command in force.
+  [[nodiscard]] const Vec5<T>& expected_deflection_rad() const noexcept {
+    return ideal_servos_ ? held_.u_rad : servo_.deflection_rad();
+  }
+  /// Whether fail_actuators() can fly around a failure: the constrained allocation, outside a constrained-flash
+  /// build.
+  [[nodiscard]] bool reconfigurable() const noexcept { return !kConstrainedFlash && constrained_; }
+  /// The actuators fail_actuators() took out (bit i).
+  [[nodiscard]] std::uint8_t failed_actuators() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return 0;
+    } else {
+      return fa_.failed;
+    }
+  }
+
   /// The result of the last step() (the command in force, the law's internals).
   [[nodiscard]] const StepResult<T>& last() const noexcept { return held_; }
   [[nodiscard]] const Observer<T>& observer() const noexcept { return observer_; }
@@ -334,6 +383,15 @@ template <typename T> class Controller {
     return h * deflection_acceleration(ideal_servos_ ? out.u_rad : out.u_applied_rad);
   }
 
+  /// A failed actuator's servo model stays where it stopped (fail_actuators()). O(5).
+  [[gnu::noinline]] void hold_failed() noexcept {
+    if constexpr (!kConstrainedFlash) {
+      for (Eigen::Index i = 0; i < 5; ++i) {
+        if (((fa_.failed >> i) & 1U) != 0U) servo_.measured(i, fa_.at_rad(i));
+      }
+    }
+  }
+
   /// The conditioned measurement of a finite sample (out of line: the fixed-rate path pays a call only).
   [[gnu::noinline]] void condition(const Measurement<T>& sample) noexcept { conditioned_ = conditioner_.update(sample); }
 
@@ -347,36 +405,37 @@ template <typename T> class Controller {
            model::euler_rate_matrix_inverse(trig) * observer_.z2();
   }
 
-  /// last_seen_ advanced by one period (coast()): one RK4 step of the 6-DOF model with the deflection in force
-  /// and the disturbance estimate held; the Euler angles wrapped, the deflections not measured.
+  /// cs_.last_seen advanced by one period (coast()): one RK4 step of the 6-DOF model with the deflection in
+  /// force and the disturbance estimate held; the Euler angles wrapped, the deflections not measured.
   [[gnu::noinline]] Measurement<T> prediction() const noexcept {
     if constexpr (kConstrainedFlash) {
       return Measurement<T>{};
     } else {
-    const Measurement<T>& m = cs_.last_seen;
-    model::State12<T> x = model::State12<T>::Zero();
-    x.template segment<3>(model::kPhi) = m.euler_rad;
-    x(model::kU) = cs_.speed;
-    x(model::kV) = m.v_body_m_s;
-    x(model::kW) = m.w_body_m_s;
-    x.template segment<3>(model::kP) = m.omega_body_rad_s;
-    const model::EulerTrig<T> trig = model::EulerTrig<T>::of(m.euler_rad.x(), m.euler_rad.y());
-    const Vec3<T> mf = model::euler_rate_matrix_inverse(trig) * observer_.z2();
-    const model::DeflectionLoads<T> d = model_.deflection_loads(ideal_servos_ ? held_.u_rad : servo_.deflection_rad());
-    const auto f = [&](const model::State12<T>& s) {
-      return model::rigid_body_derivative(model_, cs_.mass_kg, cs_.gravity_m_s2, false, s, d, mf);
-    };
-    const model::State12<T> k1 = f(x);
-    const model::State12<T> k2 = f(x + (dt_ / T(2)) * k1);
-    const model::State12<T> k3 = f(x + (dt_ / T(2)) * k2);
-    const model::State12<T> k4 = f(x + dt_ * k3);
-    const model::State12<T> next = x + (dt_ / T(6)) * (k1 + T(2) * k2 + T(2) * k3 + k4);
-    Measurement<T> p;
-    p.euler_rad = wrap(Vec3<T>(next.template segment<3>(model::kPhi)));
-    p.omega_body_rad_s = next.template segment<3>(model::kP);
-    p.v_body_m_s = next(model::kV);
-    p.w_body_m_s = next(model::kW);
-    return p;
+      const Measurement<T>& m = cs_.last_seen;
+      model::State12<T> x = model::State12<T>::Zero();
+      x.template segment<3>(model::kPhi) = m.euler_rad;
+      x(model::kU) = cs_.speed;
+      x(model::kV) = m.v_body_m_s;
+      x(model::kW) = m.w_body_m_s;
+      x.template segment<3>(model::kP) = m.omega_body_rad_s;
+      const model::EulerTrig<T> trig = model::EulerTrig<T>::of(m.euler_rad.x(), m.euler_rad.y());
+      const Vec3<T> mf = model::euler_rate_matrix_inverse(trig) * observer_.z2();
+      const model::DeflectionLoads<T> d =
+          model_.deflection_loads(ideal_servos_ ? held_.u_rad : servo_.deflection_rad());
+      const auto f = [&](const model::State12<T>& s) {
+        return model::rigid_body_derivative(model_, cs_.mass_kg, cs_.gravity_m_s2, false, s, d, mf);
+      };
+      const model::State12<T> k1 = f(x);
+      const model::State12<T> k2 = f(x + (dt_ / T(2)) * k1);
+      const model::State12<T> k3 = f(x + (dt_ / T(2)) * k2);
+      const model::State12<T> k4 = f(x + dt_ * k3);
+      const model::State12<T> next = x + (dt_ / T(6)) * (k1 + T(2) * k2 + T(2) * k3 + k4);
+      Measurement<T> p;
+      p.euler_rad = wrap(Vec3<T>(next.template segment<3>(model::kPhi)));
+      p.omega_body_rad_s = next.template segment<3>(model::kP);
+      p.v_body_m_s = next(model::kV);
+      p.w_body_m_s = next(model::kW);
+      return p;
     }
   }
 
@@ -402,12 +461,11 @@ template <typename T> class Controller {
   /// becomes an offset of the reference, so the law starts from the error it would have had with a right
   /// prediction; the offset then returns to 0 as a critically damped second order of natural frequency w
   /// (o'' = -2 w o' - w^2 o, forward Euler), its acceleration fed forward. Bumpless: the law never sees the
-  /// prediction's error as a step (which the tail-only yaw cannot follow), only as a reference it can fly; a
-  /// short gap (a lost sample) reveals almost nothing and changes almost nothing. Ends once both fall below
-  /// 1e-6 rad and 1e-6 rad/s. In cs_.ref; O(1).
+  /// prediction's error as a step (which the tail-only yaw cannot follow), only as a reference it can fly.
+  /// Ends once both fall below 1e-6 rad and 1e-6 rad/s. Returns base itself while no offset is active, else
+  /// the offset reference in cs_.ref; O(1).
   [[gnu::noinline]] const Reference<T>& reentered(const Reference<T>& base, const Measurement<T>& m) noexcept {
     if constexpr (!kConstrainedFlash) {
-      using std::abs;
       CoastState<T>& c = cs_;
       if (c.coasted && !c.coasting) {
         // What the prediction got wrong: the sample against the prediction for this step.
@@ -419,8 +477,8 @@ template <typename T> class Controller {
             model::euler_rate_matrix(tm) * m.omega_body_rad_s - model::euler_rate_matrix(tp) * p.omega_body_rad_s;
         c.offsetting = true;
       }
+      if (!c.offsetting) return base;
       c.ref = base;
-      if (!c.offsetting) return c.ref;
       const Vec3<T> acc = -(T(2) * c.reentry_w) * c.offset_rate - (c.reentry_w * c.reentry_w) * c.offset;
       c.ref.x1d_rad += c.offset;
       c.ref.x1d_dot_rad_s += c.offset_rate;
@@ -578,6 +636,7 @@ template <typename T> class Controller {
   Vec3<T> observed_input_ = Vec3<T>::Zero();
   StepResult<T> held_{};
   [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoCoastState, CoastState<T>> cs_{};
+  [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoFailedActuators, FailedActuators<T>> fa_{};
 };
 
 }  // namespace svfc::core

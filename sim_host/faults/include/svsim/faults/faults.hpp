@@ -15,6 +15,8 @@
 //   silence   the sensor node sends nothing from `at` for `for` seconds
 //   death     actuator node `node` (0 cavitator, 1-4 fins) dies at `at`: it applies nothing after that
 //             (the surface stays where it is) and never recovers
+//   stuck     actuator `node`'s surface stops at `at`: where it is (pos=last, the default) or at neutral
+//             (pos=neutral), for the rest of the run; its node still receives and reports (its position)
 //   link      the bus is down from `at` for `for` seconds: every frame of both directions is lost
 // Random numbers: a SplitMix64 generator with explicit arithmetic (no std:: distribution), so the same seed
 // gives the same faults on every platform and library version. Not thread-safe; O(1) per frame, plus the
@@ -32,7 +34,7 @@ namespace svsim {
 
 enum class FaultDirection { sensor, actuator, both };
 enum class FaultIds { all, sensor, actuator, status };
-enum class FaultKind { loss, burst, delay, dup, reorder, corrupt, babble, silence, death, link };
+enum class FaultKind { loss, burst, delay, dup, reorder, corrupt, babble, silence, death, link, stuck };
 
 struct FaultSpec {
   FaultKind kind = FaultKind::loss;
@@ -43,8 +45,9 @@ struct FaultSpec {
   long steps = 0, jitter = 0;                                      ///< delay
   double rate = 0.0;                                               ///< babble: frames per control step
   std::uint32_t id_lo = 0x000, id_hi = 0x7FF;                      ///< babble
-  double at_s = 0.0, for_s = 0.0;                                  ///< silence, link, death
-  int node = 0;                                                    ///< death
+  double at_s = 0.0, for_s = 0.0;                                  ///< silence, link, death, stuck
+  int node = 0;                                                    ///< death, stuck
+  bool neutral = false;                                            ///< stuck: pos=neutral
   std::string text;                                                ///< As given, for reports.
 };
 
@@ -81,6 +84,8 @@ class FaultInjector {
   [[nodiscard]] bool sensor_silent(long k) const;
   /// True when actuator node i is dead at step k.
   [[nodiscard]] bool actuator_dead(int i, long k) const;
+  /// Actuator i's surface is stuck at step k (FaultKind::stuck): 0 no, 1 where it was, 2 at neutral.
+  [[nodiscard]] int actuator_stuck(int i, long k) const;
   /// Counters, with `pending` filled in.
   [[nodiscard]] FaultCounters counters() const;
   [[nodiscard]] bool empty() const { return specs_.empty(); }

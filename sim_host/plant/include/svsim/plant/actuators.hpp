@@ -42,6 +42,11 @@ class ActuatorBank {
   void advance(double h_s);
   /// Actuator i stops moving where it is (a dead actuator node), for the rest of the run.
   void freeze(Eigen::Index i) { frozen_[static_cast<std::size_t>(i)] = true; }
+  /// Actuator i's surface jumps to neutral and stays there (a surface stuck at neutral), for the rest of the run.
+  void freeze_at_neutral(Eigen::Index i) {
+    if (!frozen_[static_cast<std::size_t>(i)]) position_(i) = 0.0;
+    frozen_[static_cast<std::size_t>(i)] = true;
+  }
   [[nodiscard]] const Vec5& position_rad() const { return position_; }
   [[nodiscard]] const Vec5& command_rad() const { return command_; }
   /// Bit i: actuator i is at its travel limit (servo model; an ideal actuator has none).

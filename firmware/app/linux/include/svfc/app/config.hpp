@@ -267,6 +267,11 @@ struct NodeSettings {
   /// Use the actuators' position reports (ACT_FB) as measured deflections (the simulator sends them with
   /// actuator.feedback_ms > 0).
   bool actuator_feedback = false;
+  /// Failure detection on the position reports (control_node.hpp "Failed actuators"): an actuator silent, or
+  /// away from where the controller expects it by more than actuator_fault_rad, this long is flown around;
+  /// 0: off.
+  double actuator_fault_ms = 0.0;
+  double actuator_fault_rad = 0.01;
   /// A frame on one of the firmware's own command IDs: alarm (count, FC_STATUS) or reassert (and repeat
   /// the command in force to that actuator).
   app::SpoofResponse spoof_response = app::SpoofResponse::alarm;

@@ -135,7 +135,7 @@ struct SensorSampleFd {
   SensorPsiVelocity velocity;
 };
 /// FC_STATUS.Mode bits: 0 trigger enabled, 1 sample stale, 2 command held (last status not ok), 3-4 the
-/// node's mode (0 normal, 1 degraded, 2 failsafe), 5 intrusion (a frame on one of the firmware's own IDs
+/// node's mode (0 normal, 1 degraded, 2 failsafe, 3 coasting), 5 intrusion (a frame on one of the firmware's own IDs
 /// arrived since the last status frame: another transmitter uses them).
 inline constexpr unsigned kModeTriggerEnabled = 0x01U;
 inline constexpr unsigned kModeSampleStale = 0x02U;
@@ -149,7 +149,20 @@ struct FirmwareStatus {
   std::uint8_t mode = 0;          ///< The kMode* bits above.
   std::uint16_t events = 0;       ///< Trigger events, modulo 65536.
   std::uint16_t rx_rejected = 0;  ///< Rejected frames, saturating.
+  /// FC_STATUS.ActuatorFailed (the flags nibble's bits 0-2): kNoFailedActuator, 1 + i for actuator i alone
+  /// (0 cavitator, 1-4 fins), kSeveralFailedActuators. encode() sends the low 3 bits.
+  std::uint8_t failed_actuator = 0;
 };
+inline constexpr std::uint8_t kNoFailedActuator = 0, kSeveralFailedActuators = 7;
+/// The FC_STATUS.ActuatorFailed code of a failed-actuator mask (bit i: actuator i). O(1).
+[[nodiscard]] constexpr std::uint8_t failed_actuator_code(std::uint8_t mask) noexcept {
+  mask = static_cast<std::uint8_t>(mask & 0x1FU);
+  if (mask == 0) return kNoFailedActuator;
+  if ((mask & (mask - 1U)) != 0U) return kSeveralFailedActuators;
+  std::uint8_t i = 0;
+  while ((mask >> i) != 1U) ++i;
+  return static_cast<std::uint8_t>(1U + i);
+}
 
 /// The raw value (in LSB of kDeflectionLsbRad, rounded to nearest) that an ACT_CMD frame carries for the
 /// deflection: what a receiver applies, so that a sender can tell whether a new command changes anything.
