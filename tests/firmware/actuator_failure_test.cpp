@@ -160,7 +160,7 @@ struct FailureBench {
   /// controller expects it: a healthy actuator).
   StepOutcome step(std::uint64_t k, std::uint8_t reporting, int stuck = -1, double position = 0.0) {
     for (std::uint8_t i = 0; i < 5; ++i) {
-      if (((reporting >> i) & 1U) == 0U) continue;
+      if (((static_cast<unsigned>(reporting) >> i) & 1U) == 0U) continue;
       const double at = static_cast<int>(i) == stuck ? position : node.controller().expected_deflection_rad()(i);
       rig.send_feedback(i, at);
     }

@@ -120,7 +120,7 @@ inline Eigen::Matrix<double, 5, 4> subset_inverse(const Eigen::Matrix<double, 4,
   int row_of[4] = {};
   int k = 0;
   for (int j = 0; j < 4; ++j) {
-    if (((rows_mask >> j) & 1U) == 0U) continue;
+    if (((static_cast<unsigned>(rows_mask) >> j) & 1U) == 0U) continue;
     g.row(k) = e.row(j);
     row_of[k++] = j;
   }
@@ -179,7 +179,7 @@ template <typename T> class PrioritizedAllocation {
       Eigen::Matrix<double, 4, 5> free = e_;
       Eigen::Matrix<double, 5, 1> fixed_d = Eigen::Matrix<double, 5, 1>::Zero();
       for (Eigen::Index i = 0; i < 5; ++i) {
-        if (((f_.failed >> i) & 1U) == 0U) continue;
+        if (((static_cast<unsigned>(f_.failed) >> i) & 1U) == 0U) continue;
         free.col(i).setZero();
         fixed_d(i) = static_cast<double>(fixed(i));
       }
@@ -248,7 +248,7 @@ template <typename T> class PrioritizedAllocation {
       const auto j = static_cast<Eigen::Index>(axis);
       if (j >= rows_) continue;  // the heave axis of a 3-row allocator
       if constexpr (!kConstrainedFlash) {
-        if (((f_.served >> j) & 1U) == 0U) {  // an axis the actuators left cannot move on its own (fail())
+        if (((static_cast<unsigned>(f_.served) >> j) & 1U) == 0U) {  // an axis the actuators left cannot move on its own (fail())
           a.achieved(j) = T(0);
           continue;
         }
@@ -285,7 +285,7 @@ template <typename T> class PrioritizedAllocation {
       std::uint8_t failed = 0;
       if constexpr (!kConstrainedFlash) failed = f_.failed;
       for (Eigen::Index i = 0; i < 5; ++i) {
-        if (at_travel(a.u, i) || ((failed >> i) & 1U) != 0U) free.col(i).setZero();
+        if (at_travel(a.u, i) || ((static_cast<unsigned>(failed) >> i) & 1U) != 0U) free.col(i).setZero();
       }
       bool spans = false;
       Eigen::Matrix<double, 5, 4> inv;

@@ -387,7 +387,7 @@ template <typename T> class Controller {
   [[gnu::noinline]] void hold_failed() noexcept {
     if constexpr (!kConstrainedFlash) {
       for (Eigen::Index i = 0; i < 5; ++i) {
-        if (((fa_.failed >> i) & 1U) != 0U) servo_.measured(i, fa_.at_rad(i));
+        if (((static_cast<unsigned>(fa_.failed) >> i) & 1U) != 0U) servo_.measured(i, fa_.at_rad(i));
       }
     }
   }
