@@ -298,21 +298,26 @@ void decode_all(const CanFrame& f) {
   }
 
   {  // Firmware status.
-    const can::FirmwareStatus sentinel{Status::io_error, 0xEE, 0xBEEF, 0xCAFE};
+    const can::FirmwareStatus sentinel{Status::io_error, 0xEE, 0xBEEF, 0xCAFE, 5};
     can::FirmwareStatus m = sentinel;
     std::uint8_t ctr = kSentinelCounter;
     const Status s = can::decode(f, m, ctr);
-    Status e = expected_header(f, f.id == can::kFirmwareStatusId, can::kStatusLen, 0);
+    // The flags nibble's bits 0-2 are ActuatorFailed (0-5 and 7 are codes, 6 is none), bit 3 is reserved.
+    const unsigned failed = static_cast<unsigned>(f.data[1]) >> 4U;
+    Status e = expected_header(f, f.id == can::kFirmwareStatusId, can::kStatusLen, 0x07U);
     if (e == Status::ok && !known_status(f.data[2])) e = Status::out_of_range;
+    if (e == Status::ok && failed == 6U) e = Status::out_of_range;
     FUZZ_CHECK(s == e, "status decode: " + got(s, e) + " for " + what);
     if (s != Status::ok) {
       FUZZ_CHECK(m.last_status == sentinel.last_status && m.mode == sentinel.mode && m.events == sentinel.events &&
-                     m.rx_rejected == sentinel.rx_rejected && ctr == kSentinelCounter,
+                     m.rx_rejected == sentinel.rx_rejected && m.failed_actuator == sentinel.failed_actuator &&
+                     ctr == kSentinelCounter,
                  "a failed status decode wrote its output: " + what);
     } else {
       ++accepted;
       FUZZ_CHECK(static_cast<std::uint8_t>(m.last_status) == f.data[2] && m.mode == f.data[3] &&
-                     m.events == u16_at(f, 4) && m.rx_rejected == u16_at(f, 6) && ctr == counter_of(f),
+                     m.events == u16_at(f, 4) && m.rx_rejected == u16_at(f, 6) && m.failed_actuator == failed &&
+                     ctr == counter_of(f),
                  what);
       CanFrame g;
       FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "status encode");
@@ -479,16 +484,23 @@ void round_trip(svfc::fuzz::Input& in) {
       const std::uint8_t mode = in.u8();
       const std::uint16_t events = in.u16();
       const std::uint16_t rejected = in.u16();
-      const can::FirmwareStatus m{static_cast<Status>(raw), mode, events, rejected};
+      const std::uint8_t failed = in.u8();  // encode sends its low 3 bits
+      const can::FirmwareStatus m{static_cast<Status>(raw), mode, events, rejected, failed};
       FUZZ_CHECK(can::encode(m, counter, f) == Status::ok, "status encode");
-      check_encoded(f, can::kFirmwareStatusId, can::kStatusLen, counter, false);
+      FUZZ_CHECK((static_cast<unsigned>(f.data[1]) >> 4U) == (failed & 0x07U), "status encode: ActuatorFailed");
+      CanFrame g = f;  // the rest as every encoder's: the frame without ActuatorFailed, its CRC recomputed
+      g.data[1] = static_cast<std::uint8_t>(g.data[1] & 0x0FU);
+      g.data[0] = reference_crc(g);
+      check_encoded(g, can::kFirmwareStatusId, can::kStatusLen, counter, false);
+      FUZZ_CHECK(f.data[0] == reference_crc(f), "status encode: CRC over ActuatorFailed too");
       can::FirmwareStatus d;
       std::uint8_t c = 0;
       const Status ds = can::decode(f, d, c);
-      FUZZ_CHECK(ds == (known_status(raw) ? Status::ok : Status::out_of_range), "status round trip: " + describe(f));
+      const bool decodable = known_status(raw) && (failed & 0x07U) != 6U;
+      FUZZ_CHECK(ds == (decodable ? Status::ok : Status::out_of_range), "status round trip: " + describe(f));
       if (ds == Status::ok) {
         FUZZ_CHECK(d.last_status == m.last_status && d.mode == mode && d.events == events &&
-                       d.rx_rejected == rejected && c == (counter & 0x0FU),
+                       d.rx_rejected == rejected && d.failed_actuator == (failed & 0x07U) && c == (counter & 0x0FU),
                    "status round trip: " + describe(f));
       }
       return;
