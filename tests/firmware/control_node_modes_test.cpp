@@ -221,8 +221,9 @@ TEST(ControlNodeModes, NoSampleSinceStartUpReachesFailsafe) {
 
 // Bus-off: every send fails, is counted once per frame, and advances no alive counter, so the first frames
 // that do leave afterwards carry counter 0 and a receiver accepts them. The held command is the one the
-// controller produced (not re-sent in-step): the next keepalive (k = 10, keepalive_steps = 10 after the
-// initial command step 0) carries it.
+// controller produced (not re-sent in-step); each later step retries it (a keepalive: the actuators never got
+// it), and the first step after the bus comes back (k = 5) delivers it; the next keepalive is then due
+// keepalive_steps = 10 after that, at k = 15.
 TEST(ControlNodeBus, BusOffCountsFailuresAndKeepsTheSequence) {
   Rig rig;
   NodeConfig nc;
@@ -245,26 +246,73 @@ TEST(ControlNodeBus, BusOffCountsFailuresAndKeepsTheSequence) {
   const core::Vec5<double> u = node.last_result().u_rad;
   for (std::uint64_t k = 1; k < 5; ++k) {
     const StepOutcome out = step_with_sample(node, rig, k, 0.01);
-    EXPECT_EQ(out.tx_failures, 1) << "status only, k=" << k;
+    EXPECT_EQ(out.tx_failures, 6) << "the status frame and five retries, k=" << k;
   }
   rig.fw->set_bus_off(false);
   std::array<can::SequenceCheck, 5> seq{};
-  for (std::uint64_t k = 5; k <= 10; ++k) {
+  for (std::uint64_t k = 5; k <= 15; ++k) {
     const StepOutcome out = step_with_sample(node, rig, k, 0.01);
     EXPECT_EQ(out.tx_failures, 0) << k;
-    EXPECT_EQ(out.keepalive, k == 10) << k;
+    EXPECT_EQ(out.keepalive, k == 5 || k == 15) << k;
     for (const hal::CanFrame& f : rig.drain()) {
       can::ActuatorCommand cmd;
       std::uint8_t c = 0;
       if (can::decode(f, cmd, c) != Status::ok) continue;
-      EXPECT_EQ(k, 10u);
-      EXPECT_EQ(c, 0) << "no counter advanced while bus-off";
+      EXPECT_TRUE(k == 5 || k == 15) << k;
+      EXPECT_EQ(c, k == 5 ? 0 : 1) << "no counter advanced while bus-off";
       EXPECT_EQ(seq[cmd.index].check(c), Status::ok);
+      seq[cmd.index].commit(c);
       EXPECT_NEAR(cmd.deflection_rad, u(cmd.index), 0.5e-3) << int{cmd.index};
     }
   }
-  EXPECT_EQ(node.counters().tx_failures, 10u);  // 6 at k = 0, one status frame at each of k = 1..4
+  EXPECT_EQ(node.counters().tx_failures, 30u);       // 6 at k = 0, the status frame and five retries at k = 1..4
+  EXPECT_EQ(node.counters().keepalive_frames, 10u);  // the retries at k = 5 and the keepalives at k = 15
+}
+
+// A command frame past its transmit deadline never reached its actuator, which holds the command before it:
+// the next step repeats the held command to exactly those actuators (a keepalive frame), and no more after that than
+// the keepalive period asks (an actuator that gets a command of its own in that step is not repeated:
+// FramesPastTheirDeadlineAreDroppedNotSentLate sends exactly the event's six frames after a missed deadline). Trigger
+// quiet after k = 0 (g_et = 1e9); keepalive_steps = 50.
+TEST(ControlNodeBus, ACommandThatMissedItsDeadlineIsRepeatedAtTheNextStep) {
+  Rig rig;
+  NodeConfig nc;
+  nc.status_steps = 0;
+  ControlNode<double> node(quiet_trigger(), nc, *rig.fw);
+  rig.medium.set_time_us(5000);
+  rig.send_sample(0.02);
+  ASSERT_TRUE(node.poll_bus());
+  node.stamp_sample(0);
+  const StepOutcome late = node.step(0, 4999);
+  ASSERT_TRUE(late.event);
+  EXPECT_EQ(late.tx_failures, 5);
+  const core::Vec5<double> u = node.last_result().u_rad;
+  rig.send_sample(0.02);
+  ASSERT_TRUE(node.poll_bus());
+  node.stamp_sample(1);
+  const StepOutcome retry = node.step(1, 5000);
+  EXPECT_FALSE(retry.event);
+  EXPECT_TRUE(retry.keepalive);
+  EXPECT_EQ(retry.frames_sent, 5);
+  EXPECT_EQ(retry.tx_failures, 0);
+  std::uint8_t seen = 0;
+  for (const hal::CanFrame& f : rig.drain()) {
+    can::ActuatorCommand cmd;
+    std::uint8_t c = 0;
+    ASSERT_EQ(can::decode(f, cmd, c), Status::ok);
+    EXPECT_TRUE(cmd.keepalive);
+    EXPECT_EQ(c, 0) << "the first frame that left for this actuator";
+    EXPECT_NEAR(cmd.deflection_rad, u(cmd.index), 0.5e-3) << int{cmd.index};
+    seen = static_cast<std::uint8_t>(seen | (1U << cmd.index));
+  }
+  EXPECT_EQ(seen, 0x1F);
   EXPECT_EQ(node.counters().keepalive_frames, 5u);
+  for (std::uint64_t k = 2; k < 51; ++k) {
+    const StepOutcome out = step_with_sample(node, rig, k, 0.02);
+    EXPECT_EQ(out.frames_sent, 0) << "delivered once: nothing until the keepalive at k = 51, k=" << k;
+  }
+  EXPECT_EQ(step_with_sample(node, rig, 51, 0.02).frames_sent, 5);
+  EXPECT_EQ(node.counters().keepalive_frames, 10u);
 }
 
 // A transmit deadline already past (medium clock 5000 us, deadline 4999) drops every frame of the step:

@@ -19,9 +19,10 @@
 //     only), with +1 alive counters per ID; every command is within the configured travel (half an LSB of
 //     quantisation allowed, as the bus carries 1 mrad); the outcome, the node's counters and the frames on
 //     the bus agree; FC_STATUS reports the outcome's status, mode, intrusion and the rejected-frame count;
-//   - failsafe is silent after its safe command; the held command is repeated after keepalive_steps of
-//     silence and a status frame goes out on its period whenever the bus takes frames, and at once on the
-//     first intrusion after a status frame without one;
+//   - failsafe is silent after its safe command; a command frame that did not leave is retried, so after
+//     every step on a bus that takes frames each actuator holds the node's held command; the held command is
+//     repeated after keepalive_steps of silence and a status frame goes out on its period whenever the bus takes
+//     frames, and at once on the first intrusion after a status frame without one;
 //   - poll_bus takes min(kPollBudget, queued) frames per call and counts each call that takes its budget.
 #include <algorithm>
 #include <cmath>
@@ -469,6 +470,7 @@ template <typename T> class Run {
                    at + ": actuator alive counter not +1");
         act_seen_[cmd.index] = true;
         act_ctr_[cmd.index] = c;
+        delivered_rad_[cmd.index] = cmd.deflection_rad;
         ++actuator;
         if (cmd.keepalive) ++keepalive;
       } else if (f.id == can::kFirmwareStatusId) {
@@ -529,6 +531,16 @@ template <typename T> class Run {
       commanded_ = true;
       last_command_k_ = k_;
     }
+    // A frame that did not leave is retried at the next step: after a step on a bus that took every frame
+    // (outside failsafe), each actuator that has ever been reached holds the node's held command.
+    if (tx_ok && out.mode != svfc::app::Mode::failsafe) {
+      for (std::size_t i = 0; i < can::kActuatorCount; ++i) {
+        const double held = static_cast<double>(node_.held_command_rad()(static_cast<Eigen::Index>(i)));
+        FUZZ_CHECK(!act_seen_[i] || std::abs(delivered_rad_[i] - held) <= 0.5 * can::kDeflectionLsbRad + 1e-12,
+                   at + ": actuator " + std::to_string(i) + " holds " + cfg::format_number(delivered_rad_[i]) +
+                       " rad, the node " + cfg::format_number(held));
+      }
+    }
     // FC_STATUS on its period (the node's grid of status_steps).
     // Between periods, the first intrusion after a status frame without one raises a status frame at once.
     const bool raise = ((model_.intrusion && !intrusion_reported_) || node_.actuator_failures().failed != failed_at_status_) &&
@@ -586,6 +598,7 @@ template <typename T> class Run {
 
   bool act_seen_[can::kActuatorCount]{};
   std::uint8_t act_ctr_[can::kActuatorCount]{};
+  double delivered_rad_[can::kActuatorCount]{};  ///< The last command each actuator got over the bus.
   bool status_seen_ = false;
   std::uint8_t status_ctr_ = 0;
   std::uint8_t failed_before_ = 0;     ///< The failed actuators after the last step.

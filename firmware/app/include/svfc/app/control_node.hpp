@@ -4,7 +4,8 @@
 // counter, or one SENS_SAMPLE_FD frame on a CAN FD bus; either is accepted), run Controller::step(), and put
 // actuator frames on the bus only when the event trigger fires, and then only to the actuators whose
 // quantised command moved by at least deadband_lsb since the last frame they got; plus, per actuator, a
-// keepalive (its held command, flagged) when that actuator has been silent for keepalive_steps, and a status
+// keepalive (its held command, flagged) when that actuator has been silent for keepalive_steps, or at the
+// next step when the last frame to it did not leave (past its transmit deadline: a retry), and a status
 // frame every status_steps. An actuator that gets no frame holds its last command (the actuator nodes go to
 // neutral only after their own timeout, longer than the keepalive period). With the trigger disabled every
 // actuator gets a frame every step (the periodic baseline); the safe command and the first command after
@@ -133,7 +134,7 @@ struct StepOutcome {
   bool keepalive = false;            ///< At least one keepalive frame went out.
   bool status_frame = false;
   std::uint8_t frames_sent = 0;  ///< All frames put on the bus this step.
-  std::uint8_t tx_failures = 0;  ///< send() failures this step (counted, never retried in-step).
+  std::uint8_t tx_failures = 0;  ///< send() failures this step (counted; retried at the next step as a keepalive).
 };
 
 struct NodeCounters {
@@ -425,6 +426,9 @@ template <typename T> class ControlNode {
   /// rx_rejected includes; the counts must outlive the node. Null: the node's own only.
   void set_extra_rejects(const RejectCounts* extra) noexcept { extra_rejects_ = extra; }
   [[nodiscard]] const core::StepResult<T>& last_result() const noexcept { return controller_.last(); }
+  /// The command the node holds for each actuator: the last one it sent or tried to send (a frame that did
+  /// not leave is retried at the next step), repeated by the keepalives. Zero before the first command.
+  [[nodiscard]] const core::Vec5<T>& held_command_rad() const noexcept { return held_; }
   [[nodiscard]] const core::Controller<T>& controller() const noexcept { return controller_; }
   /// The sample sequence number of the last complete sample (SENS_ATTITUDE.SampleSeq, modulo 256).
   [[nodiscard]] std::uint16_t last_sample_seq() const noexcept { return sample_seq_; }
@@ -447,8 +451,9 @@ template <typename T> class ControlNode {
   }
 
   /// New commands: every actuator when `all`, else those whose quantised command moved by >= deadband_lsb.
-  /// A frame that fails to leave still counts as sent (held_ and sent_lsb_ take the new value); a later event
-  /// or keepalive repeats it. O(actuators).
+  /// A frame that fails to leave still counts as sent (held_ and sent_lsb_ take the new value); the next step
+  /// repeats it as a keepalive (send_keepalives) unless that step sends the actuator a command of its own.
+  /// O(actuators).
   void send_command(const core::Vec5<T>& u, bool all, std::uint64_t k, StepOutcome& out) noexcept {
     hal::CanFrame frames[hal::can::kActuatorCount];
     std::int32_t lsb[hal::can::kActuatorCount];
@@ -457,8 +462,7 @@ template <typename T> class ControlNode {
       if (hal::can::deflection_lsb(cmd.deflection_rad, lsb[i]) != Status::ok ||
           hal::can::encode(cmd, act_ctr_[i], frames[i]) != Status::ok) {
         // Not representable (outside +-83.88607 rad or not finite): hold the previous command.
-        ++out.tx_failures;
-        ++counters_.tx_failures;
+        count_tx_failure(out);
         return;
       }
     }
@@ -602,8 +606,8 @@ template <typename T> class ControlNode {
   }
 
   /// A keepalive (its held command, flagged) to each actuator not addressed this step and silent for
-  /// keepalive_steps, or reported gone to neutral (ACT_FB TimedOut) with no frame to it in the last step.
-  /// O(actuators).
+  /// keepalive_steps, or reported gone to neutral (ACT_FB TimedOut) with no frame to it in the last step, or
+  /// whose last frame did not leave (a retry: the held command never reached it). O(actuators).
   void send_keepalives(std::uint64_t k, StepOutcome& out) noexcept {
     const std::uint8_t neutral = fb_neutral_, spoofed = core::kConstrainedFlash ? std::uint8_t{0} : spoofed_mask_;
     fb_neutral_ = 0;
@@ -618,8 +622,7 @@ template <typename T> class ControlNode {
       hal::CanFrame f;
       if (hal::can::encode(hal::can::ActuatorCommand{i, static_cast<double>(held_(i)), true}, act_ctr_[i], f) !=
           Status::ok) {
-        ++out.tx_failures;  // cannot happen: held_ was representable when it was sent
-        ++counters_.tx_failures;
+        count_tx_failure(out);  // cannot happen: held_ was representable when it was sent
         continue;
       }
       if (transmit_actuator(i, f, k, out)) {
@@ -630,11 +633,20 @@ template <typename T> class ControlNode {
     }
   }
 
-  /// Send one actuator frame; on success advance its alive counter and its last transmit step.
+  /// One frame that could not be encoded or did not leave, counted in the step's outcome and the node's counters
+  /// (out of line: its callers are inlined into step(), which the board's flash budget counts).
+  [[gnu::noinline]] void count_tx_failure(StepOutcome& out) noexcept {
+    ++out.tx_failures;
+    ++counters_.tx_failures;
+  }
+
+  /// Send one actuator frame; on success advance its alive counter and its last transmit step; on failure
+  /// make its keepalive due at the next step (a retry: the actuator never got the held command; modulo 2^64,
+  /// (k + 1) - last = keepalive_steps).
   bool transmit_actuator(std::uint8_t i, const hal::CanFrame& f, std::uint64_t k, StepOutcome& out) noexcept {
     if (transmit(f) != Status::ok) {
-      ++out.tx_failures;
-      ++counters_.tx_failures;
+      count_tx_failure(out);
+      last_tx_step_[i] = k + 1U - node_.keepalive_steps;
       return false;
     }
     act_ctr_[i] = static_cast<std::uint8_t>((act_ctr_[i] + 1U) & 0x0FU);
@@ -669,8 +681,7 @@ template <typename T> class ControlNode {
       ++counters_.status_frames;
       out.status_frame = true;
     } else {
-      ++out.tx_failures;
-      ++counters_.tx_failures;
+      count_tx_failure(out);
     }
   }
 
@@ -711,7 +722,8 @@ template <typename T> class ControlNode {
   bool have_command_ = false;
   bool force_all_ = true;  ///< The next command goes to every actuator (start-up, after the safe command).
   std::array<std::int32_t, hal::can::kActuatorCount> sent_lsb_{};       ///< Last command sent, in ACT_CMD LSB.
-  std::array<std::uint64_t, hal::can::kActuatorCount> last_tx_step_{};  ///< Step of each one's last frame.
+  /// Step of each one's last frame; after a frame that did not leave, the step that makes its keepalive due next.
+  std::array<std::uint64_t, hal::can::kActuatorCount> last_tx_step_{};
   std::uint8_t attempted_ = 0;  ///< Bit i: a command frame for actuator i was attempted this step.
   Status last_status_ = Status::ok;
 
