@@ -109,7 +109,8 @@ TEST(ControlNodeCoasting, CoastsForCoastStepsThenFailsafe) {
     const Mode want = k <= 6 ? Mode::normal : k <= 13 ? Mode::coasting : Mode::failsafe;
     EXPECT_EQ(modes[k], want) << "k=" << k;
   }
-  EXPECT_EQ(status_at, (std::vector<std::uint64_t>{0, 8, 16}));
+  // On the period grid (status_steps = 8) and at each mode change: coasting at 7, failsafe at 14.
+  EXPECT_EQ(status_at, (std::vector<std::uint64_t>{0, 7, 8, 14, 16}));
   const NodeCounters& n = node.counters();
   EXPECT_EQ(n.coast_steps, 7u);  // k 7..13
   EXPECT_EQ(n.coast_entries, 1u);

@@ -160,7 +160,8 @@ TEST(ControlNodeModes, NormalDegradedFailsafeAndRecovery) {
   }
   EXPECT_EQ(command_at, (std::vector<std::uint64_t>{0, 17, 41}));
   EXPECT_EQ(keepalive_at, (std::vector<std::uint64_t>{5, 10, 15}));
-  EXPECT_EQ(status_at, (std::vector<std::uint64_t>{0, 10, 20, 30, 40}));
+  // On the period grid (status_steps = 10) and at each mode change: degraded at 8, failsafe at 17, normal at 41.
+  EXPECT_EQ(status_at, (std::vector<std::uint64_t>{0, 8, 10, 17, 20, 30, 40, 41}));
   const NodeCounters& n = node.counters();
   EXPECT_EQ(n.steps, 42u);
   EXPECT_EQ(n.samples, 6u);          // k 0..4 and 41
@@ -172,7 +173,7 @@ TEST(ControlNodeModes, NormalDegradedFailsafeAndRecovery) {
   EXPECT_EQ(n.events, 2u);             // k 0 and 41
   EXPECT_EQ(n.actuator_frames, 15u);   // 5 at k 0, 5 safe at 17, 5 at 41
   EXPECT_EQ(n.keepalive_frames, 15u);  // 5 at each of 5, 10, 15
-  EXPECT_EQ(n.status_frames, 5u);
+  EXPECT_EQ(n.status_frames, 8u);      // 5 periodic, 3 mode changes
   EXPECT_EQ(n.held_steps, 0u);
   EXPECT_EQ(n.tx_failures, 0u);
 

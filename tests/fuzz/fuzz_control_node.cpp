@@ -22,7 +22,8 @@
 //   - failsafe is silent after its safe command; a command frame that did not leave is retried, so after
 //     every step on a bus that takes frames each actuator holds the node's held command; the held command is
 //     repeated after keepalive_steps of silence and a status frame goes out on its period whenever the bus takes
-//     frames, and at once on the first intrusion after a status frame without one;
+//     frames, and at once on the first intrusion after a status frame without one, on a new failed actuator
+//     and on every mode the last status frame on the bus did not carry;
 //   - poll_bus takes min(kPollBudget, queued) frames per call and counts each call that takes its budget.
 #include <algorithm>
 #include <cmath>
@@ -543,7 +544,8 @@ template <typename T> class Run {
     }
     // FC_STATUS on its period (the node's grid of status_steps).
     // Between periods, the first intrusion after a status frame without one raises a status frame at once.
-    const bool raise = ((model_.intrusion && !intrusion_reported_) || node_.actuator_failures().failed != failed_at_status_) &&
+    const bool raise = ((model_.intrusion && !intrusion_reported_) ||
+                        node_.actuator_failures().failed != failed_at_status_ || out.mode != status_mode_) &&
                        status_due_seen_;
     const bool due = !status_due_seen_ || k_ - status_grid_k_ >= nc_.status_steps;
     if (due) {
@@ -555,6 +557,7 @@ template <typename T> class Run {
     if (status != 0) {
       intrusion_reported_ = model_.intrusion;
       model_.intrusion = false;
+      status_mode_ = out.mode;
     }
 
     actuator_total_ += actuator;
@@ -599,6 +602,7 @@ template <typename T> class Run {
   bool act_seen_[can::kActuatorCount]{};
   std::uint8_t act_ctr_[can::kActuatorCount]{};
   double delivered_rad_[can::kActuatorCount]{};  ///< The last command each actuator got over the bus.
+  svfc::app::Mode status_mode_ = svfc::app::Mode::normal;  ///< The mode of the last FC_STATUS on the bus.
   bool status_seen_ = false;
   std::uint8_t status_ctr_ = 0;
   std::uint8_t failed_before_ = 0;     ///< The failed actuators after the last step.

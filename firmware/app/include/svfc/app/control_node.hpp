@@ -6,9 +6,9 @@
 // quantised command moved by at least deadband_lsb since the last frame they got; plus, per actuator, a
 // keepalive (its held command, flagged) when that actuator has been silent for keepalive_steps, or at the
 // next step when the last frame to it did not leave (past its transmit deadline: a retry), and a status
-// frame every status_steps. An actuator that gets no frame holds its last command (the actuator nodes go to
-// neutral only after their own timeout, longer than the keepalive period). With the trigger disabled every
-// actuator gets a frame every step (the periodic baseline); the safe command and the first command after
+// frame every status_steps and at every mode change (below). An actuator that gets no frame holds its last command (the
+// actuator nodes go to neutral only after their own timeout, longer than the keepalive period). With the trigger
+// disabled every actuator gets a frame every step (the periodic baseline); the safe command and the first command after
 // start-up or a recovery go to all five.
 //
 // Modes (reported in FC_STATUS.Mode and StepOutcome::mode), the failsafe behaviour:
@@ -396,9 +396,11 @@ template <typename T> class ControlNode {
     }
     // The first intrusion since the last status frame raises one at once (within the status period's
     // budget: at most one extra frame per period).
-    // A new failed actuator raises one too (at most one per failure: once per actuator and flight).
+    // A new failed actuator raises one too (at most one per failure: once per actuator and flight), and so
+    // does a mode that the last status frame to leave did not carry (every mode change, at the step it happens;
+    // again at each step until one leaves), so that every episode of the mode machine reaches the bus.
     const bool failed_now = watch_.take_new_failure();
-    const bool raise = ((intrusion_ && !intrusion_reported_) || failed_now) && status_sent_;
+    const bool raise = ((intrusion_ && !intrusion_reported_) || failed_now || mode_ != status_mode_) && status_sent_;
     // Status on its period, by the clock: a step index that jumps (skipped periods) still gets its frame.
     if (node_.status_steps != 0 && (!status_sent_ || k - last_status_step_ >= node_.status_steps)) {
       send_status(out);
@@ -676,6 +678,7 @@ template <typename T> class ControlNode {
       // The flag covers the frames since the last status frame: cleared once reported, re-armed by the next.
       intrusion_reported_ = intrusion_;
       intrusion_ = false;
+      status_mode_ = mode_;
       status_ctr_ = static_cast<std::uint8_t>((status_ctr_ + 1U) & 0x0FU);
       ++out.frames_sent;
       ++counters_.status_frames;
@@ -730,6 +733,7 @@ template <typename T> class ControlNode {
   bool status_sent_ = false;
   std::uint64_t last_status_step_ = 0;
   Mode mode_ = Mode::normal;
+  Mode status_mode_ = Mode::normal;  ///< The mode the last status frame that left carried.
   bool have_good_ = false;
   std::uint64_t last_good_step_ = 0;
   std::uint64_t deadline_us_ = hal::kNoDeadline;
