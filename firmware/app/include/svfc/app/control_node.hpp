@@ -540,7 +540,8 @@ template <typename T> class ControlNode {
   }
 
   /// The failure detection of the header's "Failed actuators", at the start of step k: the reports since the
-  /// last step against the command in force, each reporting actuator's silence, and a new failure handed to
+  /// last step against where the controller expects each actuator (Controller::expected_deflection_rad: its
+  /// servo model, or the held command for ideal servos), each reporting actuator's silence, and a new failure handed to
   /// the controller. O(actuators); a failure costs Controller::fail_actuators() once.
   template <typename Watch> [[gnu::noinline]] void watch_actuators(Watch& w, std::uint64_t k) noexcept {
     const std::uint8_t fresh = w.fresh;
