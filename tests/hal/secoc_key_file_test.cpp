@@ -199,6 +199,31 @@ TEST_F(KeyFile, BootEpochIncrementsDurably) {
   EXPECT_EQ(epoch, 5u);
 }
 
+// read_boot_epoch: the value as written ("41" holds counter 41; the next boot epoch would be 42), nothing
+// written (the file's text unchanged), and every refusal of next_boot_epoch for the same file.
+TEST_F(KeyFile, ReadingTheBootEpochChecksItWithoutAdvancingIt) {
+  const std::string path = write("epoch", "41\n");
+  std::uint32_t counter = 0;
+  FileReport r;
+  ASSERT_EQ(read_boot_epoch(path.c_str(), counter, &r), Status::ok) << r.message;
+  EXPECT_EQ(counter, 41u);
+  EXPECT_EQ(read_text(path), "41\n");
+  ASSERT_EQ(read_boot_epoch(write("top", "4294967294").c_str(), counter, &r), Status::ok) << r.message;
+  EXPECT_EQ(counter, 4294967294u);
+  counter = 9;
+  EXPECT_EQ(read_boot_epoch((dir_ + "/missing").c_str(), counter, &r), Status::io_error);
+  EXPECT_EQ(r.problem, FileProblem::cannot_open);
+  EXPECT_NE(std::string(r.message).find("missing"), std::string::npos) << r.message;
+  for (const char* bad : {"", "x", "-1", "4294967296", "1\n\n"}) {
+    EXPECT_EQ(read_boot_epoch(write("bad", bad).c_str(), counter, &r), Status::bad_format) << bad;
+    EXPECT_EQ(r.problem, FileProblem::bad_content) << bad;
+  }
+  EXPECT_EQ(read_boot_epoch(write("spent", "4294967295").c_str(), counter, &r), Status::out_of_range);
+  EXPECT_EQ(read_boot_epoch(write("open", "3\n", 0644).c_str(), counter, &r), Status::permission_denied);
+  EXPECT_EQ(r.problem, FileProblem::too_permissive);
+  EXPECT_EQ(counter, 9u) << "untouched on every refusal";
+}
+
 TEST_F(KeyFile, BootEpochRefusesMissingBadOrExposedFiles) {
   std::uint32_t epoch = 9;
   FileReport r;

@@ -71,6 +71,19 @@ check "a grace time beyond the peer timeout" "--grace" "${hil[@]}" --grace 20 --
 check "--fault stuck:node=5 (there is no actuator 5)" "node" "${hil[@]}" --fault stuck:node=5,at=1
 check "--fault stuck:pos=middle" "pos" "${hil[@]}" --fault stuck:node=1,pos=middle
 check "--fault stuck:node=1.5" "node" "${hil[@]}" --fault stuck:node=1.5
+# The firmware's epoch file missing, or one svfc would refuse: svsim refuses it before starting svfc (not a dead
+# peer later) and before it advances its own svsim.epoch.
+keys="$work/keys"
+head -c 16 /dev/urandom > bus.key.tmp && mkdir -m 700 "$keys" && mv bus.key.tmp "$keys/bus.key" && chmod 600 "$keys/bus.key"
+printf 7 > "$keys/svsim.epoch" && chmod 600 "$keys/svsim.epoch"
+check "svfc.epoch missing from --auth-epoch-dir" "svfc.epoch" "${hil[@]}" --auth-key "$keys/bus.key" \
+    --auth-epoch-dir "$keys"
+printf 'x' > "$keys/svfc.epoch" && chmod 600 "$keys/svfc.epoch"
+check "svfc.epoch that holds no number" "svfc.epoch" "${hil[@]}" --auth-key "$keys/bus.key" --auth-epoch-dir "$keys"
+if [[ $(cat "$keys/svsim.epoch") != 7 ]]; then
+  echo "  FAIL: a refused svfc.epoch advanced svsim.epoch to $(cat "$keys/svsim.epoch")" >&2
+  failed=$((failed + 1))
+fi
 
 sweep=("$svsim" sweep --duration 0.05 --quiet)
 check "100000 worker threads (--jobs)" "--jobs" "${sweep[@]}" --jobs 100000 --out c.csv

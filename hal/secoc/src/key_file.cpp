@@ -194,8 +194,46 @@ Status load_key_file(const char* path, Key& key, FileReport* report) noexcept {
   return s;
 }
 
+namespace {
+
+constexpr const char* kEpochWhat = "epoch file";
+
+/// The counter an epoch file holds (its first read, from fd at offset 0): one decimal line 0..4294967294.
+Status parse_epoch(int fd, const char* path, std::uint32_t& counter, FileReport* report) noexcept {
+  std::uint8_t buf[12];  // "4294967294\n" at most
+  std::size_t n = 0;
+  const Status s = read_all(fd, buf, sizeof buf, n, kEpochWhat, path, report);
+  if (s != Status::ok) return s;
+  if (n > 0 && buf[n - 1] == '\n') --n;
+  std::uint64_t value = 0;
+  bool ok = n >= 1 && n <= 10;
+  for (std::size_t i = 0; i < n && ok; ++i) {
+    ok = buf[i] >= '0' && buf[i] <= '9';
+    value = value * 10U + static_cast<std::uint64_t>(buf[i] - '0');
+  }
+  if (!ok || value > 0xFFFF'FFFFULL)
+    return fail(report, FileProblem::bad_content, Status::bad_format, 0, kEpochWhat, path,
+                "does not hold one decimal number 0..4294967294 (provision it with: printf 0 > FILE; chmod 600 FILE)");
+  if (value == 0xFFFF'FFFFULL)
+    return fail(report, FileProblem::bad_content, Status::out_of_range, 0, kEpochWhat, path,
+                "is exhausted (4294967295): provision a new key and reset the epoch");
+  counter = static_cast<std::uint32_t>(value);
+  return Status::ok;
+}
+
+}  // namespace
+
+Status read_boot_epoch(const char* path, std::uint32_t& counter, FileReport* report) noexcept {
+  if (report != nullptr) *report = FileReport{};
+  Fd fd(-1);
+  struct stat st {};
+  const Status s = open_checked(path, kEpochWhat, true, fd, st, report);
+  if (s != Status::ok) return s;
+  return parse_epoch(fd.get(), path, counter, report);
+}
+
 Status next_boot_epoch(const char* path, std::uint32_t& epoch, FileReport* report) noexcept {
-  static constexpr const char* kWhat = "epoch file";
+  static constexpr const char* kWhat = kEpochWhat;
   if (report != nullptr) *report = FileReport{};
   if (path != nullptr && std::strlen(path) + 5 > kPathMax)
     return fail(report, FileProblem::cannot_open, Status::invalid_argument, 0, kWhat, path, "path too long");
@@ -214,24 +252,10 @@ Status next_boot_epoch(const char* path, std::uint32_t& epoch, FileReport* repor
     if (::lstat(path, &now) == 0 && now.st_dev == st.st_dev && now.st_ino == st.st_ino) break;
     if (attempt == 8) return fail(report, FileProblem::read_failed, Status::io_error, 0, kWhat, path, "keeps changing");
   }
-  std::uint8_t buf[12];  // "4294967294\n" at most
-  std::size_t n = 0;
-  Status s = read_all(fd.get(), buf, sizeof buf, n, kWhat, path, report);
+  std::uint32_t counter = 0;
+  const Status s = parse_epoch(fd.get(), path, counter, report);
   if (s != Status::ok) return s;
-  if (n > 0 && buf[n - 1] == '\n') --n;
-  std::uint64_t value = 0;
-  bool ok = n >= 1 && n <= 10;
-  for (std::size_t i = 0; i < n && ok; ++i) {
-    ok = buf[i] >= '0' && buf[i] <= '9';
-    value = value * 10U + static_cast<std::uint64_t>(buf[i] - '0');
-  }
-  if (!ok || value > 0xFFFF'FFFFULL)
-    return fail(report, FileProblem::bad_content, Status::bad_format, 0, kWhat, path,
-                "does not hold one decimal number 0..4294967294 (provision it with: printf 0 > FILE; chmod 600 FILE)");
-  if (value == 0xFFFF'FFFFULL)
-    return fail(report, FileProblem::bad_content, Status::out_of_range, 0, kWhat, path,
-                "is exhausted (4294967295): provision a new key and reset the epoch");
-  const auto next = static_cast<std::uint32_t>(value + 1U);
+  const auto next = static_cast<std::uint32_t>(counter + 1U);
 
   char tmp[kPathMax];
   std::snprintf(tmp, sizeof tmp, "%s.tmp", path);

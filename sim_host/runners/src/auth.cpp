@@ -28,6 +28,14 @@ AuthOptions load_auth(const std::string& key_path, const std::string& epoch_dir,
   a.enabled = true;
   a.key_path = key_path;
   a.firmware_epoch_path = epoch_dir + "/svfc.epoch";
+  if (!firmware_in_process) {
+    // svfc advances its own file: refuse one it would refuse before anything starts (not a dead peer later).
+    std::uint32_t counter = 0;
+    if (sc::read_boot_epoch(a.firmware_epoch_path.c_str(), counter, &rep) != svfc::Status::ok) {
+      throw ConfigError(std::string("--auth-epoch-dir: ") + rep.message +
+                        " (scripts/auth-provision.sh DIR makes a key and both epoch files)");
+    }
+  }
   a.nodes_epoch = epoch(epoch_dir + "/svsim.epoch");
   if (firmware_in_process) a.firmware_epoch = epoch(a.firmware_epoch_path);
   return a;

@@ -65,4 +65,12 @@ struct FileReport {
 /// (write_failed) and out_of_range (the counter is at 2^32 - 1: re-key). Cost: two opens, fsyncs, rename.
 [[nodiscard]] Status next_boot_epoch(const char* path, std::uint32_t& epoch, FileReport* report = nullptr) noexcept;
 
+/// The check of next_boot_epoch() without the increment: `path` passes the same ownership, permission and
+/// content rules, opened for writing as next_boot_epoch() will (so a file its owner cannot write is refused
+/// here too), and `counter` is set to the value it holds (the epoch next_boot_epoch() would hand out minus
+/// one). For a program that hands the file to another one (svsim hil passes svfc.epoch to svfc) and must
+/// refuse it before starting it. Nothing is written or locked. Errors as next_boot_epoch() but write_failed.
+/// Cost: open, fstat, one read.
+[[nodiscard]] Status read_boot_epoch(const char* path, std::uint32_t& counter, FileReport* report = nullptr) noexcept;
+
 }  // namespace svfc::hal::secoc
