@@ -563,8 +563,9 @@ TEST(Hil, RealtimeRunsAndReportsJitter) {
   // and the vehicle tracks. The bounds: lockstep tracks this case to about 0.01 deg RMS per axis; realtime in
   // the emulated VM is limited by the emulator and the host's load (the simulator's step misses its 1 ms
   // deadline on most steps, so commands reach the plant a period late): 0.003-0.2 deg RMS with the host
-  // otherwise idle, up to 0.55 deg beside a compiler on the host's other core (docs/reliability.md 4). The
-  // pacing itself (each sample controlled at its own time, the former 0.57 deg defect) is pinned by
+  // otherwise idle, about 1 run in 40 lost; beside a compiler on the host's other core up to 0.9 deg median,
+  // 7 runs in 40 lost (docs/reliability.md 4). So this test needs a host that runs nothing else. The
+  // pacing itself (each sample controlled at its own time: a 0.14 s clock offset gives 0.57 deg) is pinned by
   // tests/firmware/pacer_test.cpp; here the median of the per-step error is held to 1 deg and the RMS to
   // 3 deg, which separates a disturbed vehicle from a lost one (tens of degrees). The median because a host
   // stall that puts the firmware in failsafe for tens of steps spoils few of the 1000 settled steps.
