@@ -306,6 +306,40 @@ std::vector<LoggedFrame> parse_candump(const std::string& text) {
   return out;
 }
 
+// A sensor outage shorter than the status period reaches the log: flyable pitch-sine, the samples of steps
+// 1000-1049 silenced (--fault silence:at=1,for=0.05: t in [1, 1.05)). The last sample is step 999's, so with
+// the profile's node.sensor_timeout_ms = 5 the firmware coasts from step 1005 (1005 - 999 > 5) and is normal
+// again at step 1050, when samples return; both lie between the status grid's steps 1000 and 1100. FC_STATUS
+// goes out on the grid (steps 0, 100, ..., 1900: 20 frames) and at each mode change (1005 coasting, 1050
+// normal): 22 frames, whose modes in the log read normal, coasting (exactly one frame), normal.
+TEST(Hil, AnOutageShorterThanTheStatusPeriodReachesTheLog) {
+  REQUIRE_VCAN();
+  const std::string h = dir("outage_log");
+  ASSERT_EQ(cli({"svsim", "hil", "--scenario", "pitch-sine", "--profile", "flyable", "--duration", "2", "--fault",
+                 "silence:at=1,for=0.05", "--firmware", kFirmware, "--out-dir", h, "--quiet"}),
+            0);
+  std::vector<unsigned> modes;
+  for (const LoggedFrame& l : parse_candump(slurp(h + "/candump.log"))) {
+    if (l.id != svfc::hal::can::kFirmwareStatusId) continue;
+    svfc::hal::CanFrame f;
+    f.id = l.id;
+    f.len = static_cast<std::uint8_t>(l.data.size());
+    std::copy(l.data.begin(), l.data.end(), f.data.begin());
+    svfc::hal::can::FirmwareStatus st;
+    std::uint8_t ctr = 0;
+    ASSERT_EQ(svfc::hal::can::decode(f, st, ctr), svfc::Status::ok);
+    modes.push_back((st.mode & svfc::hal::can::kModeNodeMask) >> svfc::hal::can::kModeNodeShift);
+  }
+  EXPECT_EQ(modes.size(), 22u);
+  std::vector<unsigned> episodes;
+  for (const unsigned m : modes) {
+    if (episodes.empty() || episodes.back() != m) episodes.push_back(m);
+  }
+  constexpr unsigned kNormal = 0, kCoasting = 3;  // FC_STATUS.Mode bits 3-4 (protocol.hpp, the DBC's NodeMode)
+  EXPECT_EQ(episodes, (std::vector<unsigned>{kNormal, kCoasting, kNormal}));
+  EXPECT_EQ(std::count(modes.begin(), modes.end(), kCoasting), 1);
+}
+
 TEST(Hil, CanFdLockstepMatchesTheInProcessFdRunAndItsLogReplays) {
   REQUIRE_VCAN();
   // The sample as one SENS_SAMPLE_FD frame over vcan0 (FD MTU): the lockstep trace is the in-process FD codec
