@@ -32,7 +32,7 @@ svfc_test(sim_host_tests LABEL unit
 
 svfc_test(firmware_core_tests LABEL unit
   SOURCES firmware/core_test.cpp firmware/kinematics_test.cpp firmware/law_hand_test.cpp firmware/allocation_test.cpp
-          firmware/conditioning_test.cpp firmware/float_path_test.cpp
+          firmware/conditioning_test.cpp firmware/float_path_test.cpp firmware/command_curve_test.cpp
   LIBS svfc::core)
 target_include_directories(firmware_core_tests PRIVATE support)
 

@@ -12,6 +12,7 @@ bus, identical to lockstep over vcan) and writes:
   DIR/runs/NAME/            summary.json (and trace.csv where a table needs it) of each single run
   IMG/sensing_pareto.png    actuator frames against roll/pitch RMS, per sensor preset
   IMG/sensing_goal.png      frames and RMS per scenario under the mems preset (default IMG = docs/img/sensing)
+  IMG/sensing_hold.png      the trigger ratio per scenario under the three holds (mems)
 Progress goes to stderr as a bar with the rate and the time left.
 Only /usr/bin/python3 with Debian's python3-matplotlib.
 """
@@ -127,6 +128,23 @@ def goal_table(svsim, out_dir, md, prog):
     return rows
 
 
+def median(v):
+    return (v[len(v) // 2] + v[(len(v) - 1) // 2]) / 2
+
+
+def seeded_sweep(svsim, path, args, jobs):
+    """svsim sweep ARGS over sensor.seed = 1..20 into path; returns (all rows, the ok rows, their sorted
+    max(roll, pitch) RMS in deg)."""
+    if os.path.exists(path):
+        os.remove(path)
+    subprocess.run([svsim, "sweep", *args, "--grid", "sensor.seed=" + ",".join(str(i) for i in range(1, 21)),
+                    "--out", path, "--quiet", "--jobs", str(jobs)], check=True, capture_output=True)
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    ok = [r for r in rows if r["status"] == "ok"]
+    return rows, ok, sorted(max(float(r["rms_phi_deg"]), float(r["rms_theta_deg"])) for r in ok)
+
+
 def seeds(svsim, out_dir, md, jobs, prog):
     md.append("## Table S: twenty sensor seeds per scenario (svsim sweep)\n")
     md.append("The recommended settings of Table G, 20 runs (`--grid sensor.seed=1,...,20`; the campaign gives "
@@ -137,23 +155,14 @@ def seeds(svsim, out_dir, md, jobs, prog):
     md.append("|---|---|---|---|---|")
     worst = [0.0, 0.0]
     for sc in SCENARIOS:
-        path = os.path.join(out_dir, "seeds_%s.csv" % sc)
-        cmd = [svsim, "sweep", "--scenario", sc, *BASE, "--codec", "--set", "sensor.preset=mems", *RECOMMENDED,
-               "--grid", "sensor.seed=" + ",".join(str(i) for i in range(1, 21)), "--out", path, "--quiet",
-               "--jobs", str(jobs)]
-        if os.path.exists(path):
-            os.remove(path)
-        subprocess.run(cmd, check=True, capture_output=True)
+        rows, ok, rm = seeded_sweep(svsim, os.path.join(out_dir, "seeds_%s.csv" % sc),
+                                    ["--scenario", sc, *BASE, "--codec", "--set", "sensor.preset=mems", *RECOMMENDED],
+                                    jobs)
         prog.step()
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-        ok = [r for r in rows if r["status"] == "ok"]
         fr = sorted(float(r["actuator_frames_percent"]) for r in ok)
-        rm = sorted(max(float(r["rms_phi_deg"]), float(r["rms_theta_deg"])) for r in ok)
-        med = lambda v: (v[len(v) // 2] + v[(len(v) - 1) // 2]) / 2
         worst = [max(worst[0], fr[-1]), max(worst[1], rm[-1])]
-        md.append("| %s | %d | %.2f / %.2f %% | %.4f / %.4f | %d |" % (sc, len(ok), med(fr), fr[-1], med(rm), rm[-1],
-                                                                     len(rows) - len(ok)))
+        md.append("| %s | %d | %.2f / %.2f %% | %.4f / %.4f | %d |" % (sc, len(ok), median(fr), fr[-1], median(rm),
+                                                                     rm[-1], len(rows) - len(ok)))
     md.append("")
     md.append("Command: `svsim sweep --scenario S --profile flyable --actuator servo --codec --set sensor.preset=mems "
               "--set trigger.min_interval_s=0.01 --grid sensor.seed=1,2,...,20 --out seeds_S.csv` (each row "
@@ -259,29 +268,85 @@ def paper_under_noise(svsim, out_dir, md, prog):
     md.append("Command: `svsim run --scenario paper-4.1 --codec --set sensor.preset=PRESET --set sensor.declare=on|off`.\n")
 
 
-def first_order_hold(svsim, out_dir, md, prog):
-    md.append("## Table H: first-order hold against zero-order hold (in-process)\n")
-    md.append("The actuators extrapolating the command along a slope sent with it (`trigger.hold = first`, "
-              "in-process only: the ACT_CMD frame carries no slope), against holding it. Flyable, servo, "
-              "10 ms minimum inter-event time, no codec:\n")
-    md.append("| scenario | preset | hold | trigger ratio | RMS roll / pitch, deg | inter-event median, ms |")
+def holds(svsim, out_dir, md, jobs, prog):
+    """Table H (the three holds per scenario), Table I (the predicted hold's minimum interval) and Table J (its
+    seeds); returns {(scenario, preset, hold): trigger ratio %} for the figure."""
+    md.append("## Table H: the hold between events (in-process)\n")
+    md.append("What the actuators do between two events: hold the command (`trigger.hold = zero`, the zero-order "
+              "hold, what ACT_CMD carries), extrapolate it along a filtered slope of its past change (`first`), or "
+              "follow the curve the firmware's own closed loop predicts (`predicted`: the quadratic fitted to the "
+              "commands a copy of the controller sends flying its 6-DOF model for 40 ms). `first` and `predicted` "
+              "run in-process only (no `--codec`): ACT_CMD carries neither a slope nor a curve, so the trigger "
+              "ratio (events in % of the steps; an event sends five frames) stands for the frames. Flyable, servo, "
+              "10 ms minimum inter-event time:\n")
+    md.append("| scenario | preset | hold | trigger ratio | RMS roll / pitch, deg | inter-event min / median, ms |")
     md.append("|---|---|---|---|---|---|")
-    for sc in ["pitch-sine", "pitch-sine-dist"]:
+    ratios = {}
+    for sc in SCENARIOS:
         for preset in ["ideal", "mems"]:
-            for hold in ["zero", "first"]:
+            for hold in ["zero", "first", "predicted"]:
                 s, cmd, err = run(svsim, out_dir, "hold_%s_%s_%s" % (sc, preset, hold),
                                   ["--scenario", sc, *BASE, "--set", "sensor.preset=" + preset, *RECOMMENDED, "--set",
                                    "trigger.hold=" + hold])
                 prog.step()
                 if s is None:
-                    md.append("| %s | %s | %s | diverged | | |" % (sc, preset, hold))
+                    md.append("| %s | %s | %s | diverged (%s) | | |" % (sc, preset, hold, err))
                     continue
                 r0, r1 = rms_deg(s)
-                md.append("| %s | %s | %s | %.2f %% | %.4f / %.4f | %.0f |" % (
-                    sc, preset, hold, 100 * s["trigger_ratio"], r0, r1, s["inter_event_s"]["median"] * 1e3))
+                ie = s["inter_event_s"]
+                ratios[(sc, preset, hold)] = 100 * s["trigger_ratio"]
+                md.append("| %s | %s | %s | %.2f %% | %.4f / %.4f | %.0f / %.0f |" % (
+                    sc, preset, hold, 100 * s["trigger_ratio"], r0, r1, ie["min"] * 1e3, ie["median"] * 1e3))
     md.append("")
     md.append("Command: `svsim run --scenario S --profile flyable --actuator servo --set sensor.preset=P --set "
-              "trigger.min_interval_s=0.01 --set trigger.hold=zero|first`.\n")
+              "trigger.min_interval_s=0.01 --set trigger.hold=zero|first|predicted`.\n")
+
+    md.append("## Table I: the predicted hold's minimum inter-event time (in-process, mems)\n")
+    md.append("The largest trigger ratio and the largest roll/pitch RMS over the seven scenarios, and how many "
+              "diverged:\n")
+    md.append("| hold | T_min, ms | trigger ratio per scenario (paper-4.1 ... roll-step-dist) | largest ratio | "
+              "largest RMS, deg | diverged |")
+    md.append("|---|---|---|---|---|---|")
+    for hold, tmins in [("zero", ["0.01", "0.02"]), ("predicted", ["0.01", "0.015", "0.02"])]:
+        for tmin in tmins:
+            per, worst_r, div = [], 0.0, 0
+            for sc in SCENARIOS:
+                s, cmd, err = run(svsim, out_dir, "tmin_%s_%s_%s" % (hold, tmin, sc),
+                                  ["--scenario", sc, *BASE, "--set", "sensor.preset=mems", "--set",
+                                   "trigger.min_interval_s=" + tmin, "--set", "trigger.hold=" + hold])
+                prog.step()
+                if s is None:
+                    div += 1
+                    per.append("div.")
+                    continue
+                per.append("%.2f" % (100 * s["trigger_ratio"]))
+                worst_r = max(worst_r, *rms_deg(s))
+            ok = [float(p) for p in per if p != "div."]
+            md.append("| %s | %.0f | %s | %s | %.4f | %d |" % (
+                hold, 1e3 * float(tmin), " / ".join(per), "%.2f %%" % max(ok) if ok else "-", worst_r, div))
+    md.append("")
+    md.append("Command: `svsim run --scenario S --profile flyable --actuator servo --set sensor.preset=mems --set "
+              "trigger.min_interval_s=T --set trigger.hold=H`.\n")
+
+    md.append("## Table J: the predicted hold over twenty sensor seeds (svsim sweep, in-process, mems)\n")
+    md.append("| scenario | runs ok | trigger ratio median / max | RMS median / max, deg | diverged |")
+    md.append("|---|---|---|---|---|")
+    for sc in SCENARIOS:
+        rows, ok, rms = seeded_sweep(svsim, os.path.join(out_dir, "seeds_predicted_%s.csv" % sc),
+                                     ["--scenario", sc, *BASE, "--set", "sensor.preset=mems", *RECOMMENDED, "--set",
+                                      "trigger.hold=predicted"], jobs)
+        prog.step()
+        ratio = sorted(100 * float(r["trigger_ratio"]) for r in ok)
+        if ok:
+            md.append("| %s | %d | %.2f / %.2f %% | %.4f / %.4f | %d |" % (
+                sc, len(ok), median(ratio), ratio[-1], median(rms), rms[-1], len(rows) - len(ok)))
+        else:
+            md.append("| %s | 0 | - | - | %d |" % (sc, len(rows)))
+    md.append("")
+    md.append("Command: `svsim sweep --scenario S --profile flyable --actuator servo --set sensor.preset=mems --set "
+              "trigger.min_interval_s=0.01 --set trigger.hold=predicted --grid sensor.seed=1,2,...,20 --out "
+              "seeds_predicted_S.csv`.\n")
+    return ratios
 
 
 def bandwidth(svsim, out_dir, md, prog):
@@ -313,7 +378,7 @@ def bandwidth(svsim, out_dir, md, prog):
               "controller.lag_target_s=L --set node.keepalive_ms=K`.\n")
 
 
-def plots(curves, rows, img_dir):
+def plots(curves, rows, ratios, img_dir):
     os.makedirs(img_dir, exist_ok=True)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     colors = {"ideal": "tab:green", "tactical": "tab:blue", "mems": "tab:red"}
@@ -356,6 +421,22 @@ def plots(curves, rows, img_dir):
     fig.savefig(os.path.join(img_dir, "sensing_goal.png"), dpi=110)
     plt.close(fig)
 
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for k, (hold, color) in enumerate([("zero", "tab:grey"), ("first", "tab:orange"), ("predicted", "tab:red")]):
+        v = [ratios.get((sc, "mems", hold), float("nan")) for sc in SCENARIOS]
+        ax.bar([i + 0.27 * (k - 1) for i in x], v, width=0.27, color=color, label=hold + " hold")
+    ax.axhline(3.0, ls="--", color="k", lw=0.8)
+    ax.set_ylabel("events, % of the steps")
+    ax.set_xticks(list(x))
+    ax.set_xticklabels(SCENARIOS, rotation=30, ha="right", fontsize=8)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.set_ylim(0, 1.25 * max([v for v in ratios.values() if v == v] or [1.0]))
+    ax.legend(fontsize=8, loc="upper center", ncol=3)
+    ax.set_title("mems, flyable, servo, 10 ms minimum interval: the hold between events (in-process)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(img_dir, "sensing_hold.png"), dpi=110)
+    plt.close(fig)
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -371,16 +452,17 @@ def main():
     os.makedirs(a.out_dir, exist_ok=True)
     md = ["# The event trigger with real sensors: results\n",
           "Generated by `/usr/bin/python3 tools/sensing_study.py`; svsim at %s.\n" % a.svsim]
-    total = 4 * len(SCENARIOS) + len(SCENARIOS) + 3 + 5 + 8 + 12 * len(SCENARIOS)
+    total = 4 * len(SCENARIOS) + len(SCENARIOS) + 3 + 5 + 6 * len(SCENARIOS) + 5 * len(SCENARIOS) + len(SCENARIOS) \
+        + 12 * len(SCENARIOS)
     prog = Progress(total, "sensing study")
     rows = goal_table(a.svsim, a.out_dir, md, prog)
     seeds(a.svsim, a.out_dir, md, a.jobs, prog)
     disturbance_floor(a.out_dir, rows, md)
     curves = pareto(a.svsim, a.out_dir, md, a.jobs, prog)
     paper_under_noise(a.svsim, a.out_dir, md, prog)
-    first_order_hold(a.svsim, a.out_dir, md, prog)
+    ratios = holds(a.svsim, a.out_dir, md, a.jobs, prog)
     bandwidth(a.svsim, a.out_dir, md, prog)
-    plots(curves, rows, a.img_dir)
+    plots(curves, rows, ratios, a.img_dir)
     with open(os.path.join(a.out_dir, "results.md"), "w") as f:
         f.write("\n".join(md) + "\n")
     print("wrote %s and %s/sensing_*.png" % (os.path.join(a.out_dir, "results.md"), a.img_dir))

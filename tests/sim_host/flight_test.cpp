@@ -52,10 +52,13 @@ TEST(Profiles, TheFlyableFirmwareKnowsTheServoItCommands) {
 /// Every step: |u| <= travel for the command the firmware puts in force and for the simulated servo's
 /// deflection; every send (an event): |u - u_last_sent| <= slew x dt x (periods since the last send), the
 /// first send counted from neutral (where the actuators start) one period earlier. Between sends the command
-/// is held, so the command's rate over any interval stays within the slew limit. The 1e-9 relative slack is
-/// the rounding of the clamp itself (the bound is computed in double and the command clamped exactly to it).
+/// is held, so the command's rate over any interval stays within the slew limit. Under a hold that moves the
+/// command between sends (the predicted hold's curve), every step instead: |u_k - u_k-1| <= slew x dt. The 1e-9
+/// relative slack is the rounding of the clamp itself (the bound is computed in double and the command clamped
+/// exactly to it).
 void expect_inside_limits(const SimConfig& cfg, const Scenario& sc, const ClosedLoopOptions& opt,
                           bool may_diverge = false) {
+  const bool moving = cfg.firmware.controller.command_hold != svfc::core::CommandHold::zero;
   const Vec5 travel = Eigen::Map<const Vec5>(cfg.firmware.controller.limits.travel_rad.data());
   const Vec5 slew = Eigen::Map<const Vec5>(cfg.firmware.controller.limits.slew_rad_s.data());
   const double dt = cfg.firmware.controller.dt_s;
@@ -67,17 +70,18 @@ void expect_inside_limits(const SimConfig& cfg, const Scenario& sc, const Closed
       if (std::abs(r.u_cmd_rad(i)) > travel(i) * (1 + 1e-9)) ++over_travel;
       if (std::abs(r.u_applied_rad(i)) > travel(i) * (1 + 1e-9)) ++over_travel;
       peak_ratio = std::max(peak_ratio, std::abs(r.u_cmd_rad(i)) / travel(i));
-      const double periods = static_cast<double>(steps - last_send);
-      if (r.event && std::abs(r.u_cmd_rad(i) - sent(i)) > slew(i) * dt * periods * (1 + 1e-9)) {
+      const double periods = moving ? 1.0 : static_cast<double>(steps - last_send);
+      const double from = moving ? held(i) : sent(i);
+      if ((r.event || moving) && std::abs(r.u_cmd_rad(i) - from) > slew(i) * dt * periods * (1 + 1e-9)) {
         if (over_slew == 0) {
-          ADD_FAILURE() << "first slew violation at t = " << r.t_s << " s, actuator " << i << ": " << sent(i) << " -> "
+          ADD_FAILURE() << "first slew violation at t = " << r.t_s << " s, actuator " << i << ": " << from << " -> "
                         << r.u_cmd_rad(i) << " after " << periods << " periods (bound " << slew(i) * dt * periods
                         << " rad)";
         }
         ++over_slew;
       }
     }
-    if (!r.event && r.u_cmd_rad != held) ++held_changed;  // between sends the command in force is held
+    if (!moving && !r.event && r.u_cmd_rad != held) ++held_changed;  // between sends the command is held
     if (r.event) {
       sent = r.u_cmd_rad;
       last_send = steps;
@@ -135,6 +139,36 @@ TEST_P(FlyableScenario, UnderTheMemsSensorTheTriggerSavesTheBusAndKeepsItsMinimu
   const Settings uninformed{{"sensor.preset", "mems"}, {"sensor.declare", "off"}};
   const RunSummary u = run_closed_loop(flyable(sc, uninformed), sc, {});
   EXPECT_GT(u.trigger_ratio, 0.3);
+}
+
+TEST_P(FlyableScenario, UnderThePredictedHoldTheActuatorsFollowTheForecastAndTheTriggerFiresLess) {
+  // docs/sensing.md Table H: the actuators follow the curve the firmware's own closed loop predicts between
+  // events (in-process, svsim run without --codec). Measured under mems with the 10 ms minimum: 1.9-4.9 % of
+  // the steps against 4.9-7.1 % under the zero-order hold, per scenario 0.41-0.68 times as many events; the
+  // bound asks for 0.8. Inside travel and slew, the minimum interval kept, RMS as under the zero-order hold.
+  const Scenario& sc = find_scenario(GetParam());
+  const Settings zero{{"sensor.preset", "mems"}, {"trigger.min_interval_s", "0.01"}};
+  Settings predicted = zero;
+  predicted.emplace_back("trigger.hold", "predicted");
+  const SimConfig cfg = flyable(sc, predicted);
+  expect_inside_limits(cfg, sc, ClosedLoopOptions{});
+  long k = 0, last = -1, min_gap = 1 << 30, moving = 0;
+  svfc::core::Vec5<double> previous = svfc::core::Vec5<double>::Zero();
+  const RunSummary p = run_closed_loop(cfg, sc, {}, [&](const StepRecord& r) {
+    if (r.event) {
+      if (last >= 0) min_gap = std::min(min_gap, k - last);
+      last = k;
+    } else if (k > 0 && r.u_cmd_rad != previous) {
+      ++moving;
+    }
+    previous = r.u_cmd_rad;
+    ++k;
+  });
+  const RunSummary z = run_closed_loop(flyable(sc, zero), sc, {});
+  EXPECT_EQ(min_gap, 10);
+  EXPECT_GT(moving, k / 2) << "between events the actuators' command moves along the curve";
+  EXPECT_LT(p.trigger_ratio, 0.8 * z.trigger_ratio);
+  EXPECT_LT(p.rms_error_flyable_after_1s.head<2>().maxCoeff(), 0.03 * M_PI / 180.0);
 }
 
 TEST(Flight, ThePapersGainsWithLimitsConfiguredStillNeverCommandOutsideThem) {

@@ -33,7 +33,6 @@ constexpr std::uint64_t kMaxJobs = 1024;
 const svfc::config::Range kNominalBitrate{1e3, 1e6, true, true};
 const svfc::config::Range kDataBitrate{1e3, 2e7, true, true};
 const svfc::config::Range kPositive{0.0, std::numeric_limits<double>::infinity(), false};
-const svfc::config::Range kNonNegative{0.0, std::numeric_limits<double>::infinity(), true};
 
 /// --out-dir made (or found) as a directory before any output, or a ConfigError (exit 2) that says why.
 void make_out_dir(const std::string& dir) {
@@ -269,6 +268,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   const Scenario sc = scenario_of(rc);
   const SimConfig cfg = build_config(m, &sc, run_flags(rc));
   check_bus_options(rc, rc.codec);
+  if (rc.codec) check_bus_carries(cfg);  // before the output directory: a refused key creates nothing
   ClosedLoopOptions opt;
   opt.duration_s = run_length(rc, sc, cfg);
   opt.codec = rc.codec;
@@ -379,6 +379,7 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
     throw ConfigError("--spin: needs 2 CPUs, this process may use " + std::to_string(svfc::app::usable_cpus()) +
                       " (two pollers on one CPU keep each other from answering)");
   }
+  check_bus_carries(cfg);
   make_out_dir(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.

@@ -81,7 +81,7 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
   const bool noisy = cfg.sensor.noisy();
   const bool use_feedback = loop.feedback_steps() > 0 && cfg.firmware.node.actuator_feedback;
   Vec5 u_cmd = Vec5::Zero();
-  const bool first_hold = cfg.firmware.controller.command_hold == svfc::core::CommandHold::first;
+  const bool moving_hold = cfg.firmware.controller.command_hold != svfc::core::CommandHold::zero;
   for (long k = 0; k < loop.steps(); ++k) {
     const double t = static_cast<double>(k) * loop.dt();
     svfc::core::Measurement<T> m = measure<T>(loop.state());
@@ -98,8 +98,9 @@ RunSummary run_direct(const SimConfig& cfg, const Scenario& sc, const ClosedLoop
     }
     const svfc::core::StepResult<T>& r = controller.step(m, reference.at(t));
     if (r.status != svfc::Status::ok) summary.count_status(svfc::to_string(r.status));
-    // The actuators' command: the one sent, or (first-order hold) its extrapolation, which u_rad carries.
-    if (r.send || first_hold) u_cmd = r.u_rad.template cast<double>();
+    // The actuators' command: the one sent, or (first-order or predicted hold) what the actuators follow
+    // between events, which u_rad carries.
+    if (r.send || moving_hold) u_cmd = r.u_rad.template cast<double>();
     StepRecord rec = loop.record(t, true_reference.at(t).x1d_rad);
     copy_controller_fields(r, rec);
     rec.u_cmd_rad = u_cmd;
@@ -278,10 +279,11 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
 }  // namespace
 
 void check_bus_carries(const SimConfig& cfg) {
-  if (cfg.firmware.controller.command_hold == svfc::core::CommandHold::first) {
-    throw ConfigError(
-        "key 'trigger.hold': first needs a slope in the actuator command frame, which ACT_CMD does not carry "
-        "(svsim run without --codec only)");
+  const svfc::core::CommandHold hold = cfg.firmware.controller.command_hold;
+  if (hold != svfc::core::CommandHold::zero) {
+    throw ConfigError(std::string("key 'trigger.hold': ") +
+                      (hold == svfc::core::CommandHold::first ? "first needs a slope" : "predicted needs a curve") +
+                      " in the actuator command frame, which ACT_CMD does not carry (svsim run without --codec only)");
   }
 }
 

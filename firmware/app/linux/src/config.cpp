@@ -489,13 +489,18 @@ Registry<C> build_firmware_registry() {
                       "effect-space events refresh only the actuators needed to bring the rest within this fraction "
                       "of the thresholds (0: all five)",
                       SVFC_REF(controller.residual_fraction), {0.0, 1.0, true, true}));
-  r.add(choice_key<C, CommandHold>("trigger.hold",
-                                    "between events the actuators hold the command (zero) or extrapolate its slope "
-                                    "(first: in-process only)",
-                                    SVFC_REF(controller.command_hold),
-                                    {{"zero", CommandHold::zero}, {"first", CommandHold::first}}));
+  r.add(choice_key<C, CommandHold>(
+      "trigger.hold",
+      "between events the actuators hold the command (zero), extrapolate its slope "
+      "(first) or follow the curve the firmware's own closed loop predicts (predicted); "
+      "first and predicted: in-process only",
+      SVFC_REF(controller.command_hold),
+      {{"zero", CommandHold::zero}, {"first", CommandHold::first}, {"predicted", CommandHold::predicted}}));
   r.add(number_key<C>("trigger.slope_filter_s", "first-order hold: time constant of the command-slope estimate",
                       SVFC_REF(controller.slope_filter_s), non_negative()));
+  r.add(number_key<C>("trigger.hold_span_s",
+                      "predicted hold: how far the command curve of an event reaches, s (whole periods; then held)",
+                      SVFC_REF(controller.hold_span_s), {0.0, 1.0, false, true}));
   // What the firmware knows of its sensors: the measurement conditioning and the trigger's noise floor.
   r.add(array_key<C, 3>("sensing.attitude_noise_rad",
                         "declared attitude noise, 1 sigma per sample (0: exact; conditioning on when any is > 0)",

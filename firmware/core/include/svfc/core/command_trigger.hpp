@@ -183,6 +183,8 @@ template <typename T> class CommandTrigger {
   /// the next update() compares against it.
   void hold(const Vec5<T>& in_force) noexcept { sent_ = in_force; }
 
+  /// Every later update() is an event (Controller::forecast(): the closed loop as if periodic).
+  void fire_every_update() noexcept { enabled_ = false; }
   /// The command held: the last one sent to each actuator.
   [[nodiscard]] const Vec5<T>& sent() const noexcept { return sent_; }
   void reset() noexcept {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The fixed-rate control pipeline. Knows nothing of CAN or clocks: the caller supplies the measurement, the
-// reference and the fixed period (in the config). No heap, no exceptions; step() is O(1).
+// reference and the fixed period (in the config). No heap, no exceptions; step() is O(1) (with the predicted
+// hold: O(hold span) on event steps).
 //
 // The paper's pipeline (docs/model.md 3.6 "Step order"; allocation.mode = exact, trigger.space = tau):
 //   errors and known dynamics F from the measurement, the sliding-mode law with the observer's z2, the event
@@ -14,9 +15,13 @@
 //      clipped so that the servo stays out of its slew limit;
 //   5. the event test on the command (trigger.space effect or actuator) or, with trigger.space tau, on tau;
 //   6. the observer step with the acceleration of the deflection really there (observer.input = applied);
-//   7. the servo model advanced with the command in force.
+//   7. the servo model advanced with the command in force;
+//   8. with trigger.hold = predicted, on an event, the curve the actuators follow until the next one
+//      (forecast(): a copy of the controller, about 4 KB on the stack in double, flies the firmware's model for
+//      the hold's span).
 // In both, the command in force is clamped to travel and its change per period to slew x dt (x the periods
-// since the last send), so no command leaves the firmware outside the actuators' limits, by construction.
+// since the last send; under the predicted hold, every period's change, the curve's included), so no command
+// leaves the firmware outside the actuators' limits, by construction.
 // With a declared sensor noise (cfg.sensing, docs/model.md 4.12) the measurements are first conditioned on
 // the firmware's model (conditioning.hpp), and the command trigger's thresholds rise to the noise floor; its
 // minimum inter-event time (cfg.min_interval_s) holds in either case.
@@ -29,6 +34,7 @@
 #include <type_traits>
 
 #include "svfc/core/allocation.hpp"
+#include "svfc/core/command_curve.hpp"
 #include "svfc/core/command_trigger.hpp"
 #include "svfc/core/conditioning.hpp"
 #include "svfc/core/control_allocation.hpp"
@@ -77,6 +83,14 @@ template <typename T> struct CoastState {
 };
 /// What a constrained-flash build keeps in its place: nothing.
 struct NoCoastState {};
+/// What the predicted hold keeps (trigger.hold = predicted): the curve in force and its span.
+template <typename T> struct PredictedHold {
+  CommandCurve<T> curve{};
+  std::uint32_t span_periods = 0;
+  bool active = false;
+  bool forecasting = false;  ///< This controller is forecast()'s copy: it sends every period, curves nothing.
+};
+struct NoPredictedHold {};
 /// What fail_actuators() keeps.
 template <typename T> struct FailedActuators {
   std::uint8_t failed = 0;           ///< Bit i: actuator i out.
@@ -116,6 +130,8 @@ template <typename T> class Controller {
         conditioner_(cfg.sensing, cfg.dt_s),
         first_hold_(cfg) {
     if constexpr (!kConstrainedFlash) {
+      ph_.active = cfg.command_hold == CommandHold::predicted;
+      ph_.span_periods = static_cast<std::uint32_t>(std::max(1.0, std::round(cfg.hold_span_s / cfg.dt_s)));
       cs_.speed = T(cfg.vehicle.speed_m_s);
       cs_.mass_kg = T(cfg.vehicle.mass_kg);
       cs_.gravity_m_s2 = T(cfg.vehicle.gravity_m_s2);
@@ -248,6 +264,7 @@ template <typename T> class Controller {
       cs_.seen = true;
     }
     if (since_send_ < kMaxPeriods) ++since_send_;
+    if (out.event && curving()) forecast(ref_in);
     return finish(Status::ok);
   }
 
@@ -439,6 +456,56 @@ template <typename T> class Controller {
     }
   }
 
+  /// The predicted hold is on and this is not forecast()'s copy (never, in a constrained-flash build).
+  [[nodiscard]] bool curving() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return false;
+    } else {
+      return ph_.active && !ph_.forecasting;
+    }
+  }
+
+  /// The predicted hold's curve for the event of this step (docs/model.md 4.12): a copy of this controller
+  /// flies the firmware's own 6-DOF model (coast(): the law, the allocation, the lag compensation, the limits
+  /// and the servo model as usual, sending every period) for the span from the state this step saw, with
+  /// the reference extrapolated at constant acceleration and the disturbance estimate along its rate (z2 +
+  /// t z3); the commands it sends are fitted by the quadratic of command_curve.hpp through this step's
+  /// command, its rate within the slew limit over the span. A copy step that is refused ends the fit there.
+  /// Cost: one copy of the controller (on the stack) and span_periods coast() steps, on event steps only; no
+  /// heap.
+  [[gnu::noinline]] void forecast(const Reference<T>& ref_in) noexcept {
+    if constexpr (!kConstrainedFlash) {
+      Controller copy = *this;
+      copy.ph_.forecasting = true;
+      copy.commands_.fire_every_update();
+      CurveFit<T> fit;
+      fit.start(held_.u_rad, dt_);
+      Reference<T> r = ref_in;
+      for (std::uint32_t k = 0; k < ph_.span_periods; ++k) {
+        r.x1d_rad += dt_ * r.x1d_dot_rad_s + (dt_ * dt_ / T(2)) * r.x1d_ddot_rad_s2;
+        r.x1d_dot_rad_s += dt_ * r.x1d_ddot_rad_s2;
+        copy.observer_.extrapolate(dt_);
+        const StepResult<T>& s = copy.coast(r, 1);
+        if (s.status != Status::ok) break;
+        fit.add(s.u_rad);
+      }
+      ph_.curve = fit.finish();
+      // Within slew by construction: the curve's rate b + 2 c s is linear in s, so |b| and |b + 2 c span| within
+      // the slew rate keep it there over the whole span (and each period's change, its mean, with it).
+      const T span = ph_.curve.span_s;
+      for (Eigen::Index i = 0; i < 5; ++i) {
+        if (rate_unbounded_ || !(span > T(0))) break;
+        const T lim = slew_step_(i) / dt_;
+        T& b = ph_.curve.slope_rad_s(i);
+        T& c = ph_.curve.curvature_rad_s2(i);
+        b = std::clamp(b, -lim, lim);
+        c = std::clamp(c, (-lim - b) / (T(2) * span), (lim - b) / (T(2) * span));
+      }
+    } else {
+      (void)ref_in;
+    }
+  }
+
   /// A coast() step in progress (never, in a constrained-flash build).
   [[nodiscard]] bool coasting() const noexcept {
     if constexpr (kConstrainedFlash) {
@@ -523,7 +590,15 @@ template <typename T> class Controller {
       first_hold_.in_force(T(since_send_) * dt_, travel_, out.u_rad);
       commands_.hold(out.u_rad);
     }
+    // Limited from the command in force at the last step (under the predicted hold: where its curve was).
     const Vec5<T> u_c = constrained_command(tau, trig, m, ref, ref_in, pitch_share, out);
+    if constexpr (!kConstrainedFlash) {
+      if (curving() && sent_once_) {
+        // The command in force now, as the actuators follow the curve of the last event.
+        ph_.curve.at(T(since_send_) * dt_, travel_, out.u_rad);
+        commands_.hold(out.u_rad);
+      }
+    }
     if (first_hold_.active()) first_hold_.observe(u_c, dt_);
     out.event = commands_.update(u_c, h);
     if (out.event) accept(commands_.sent(), out);  // u_c, or (residual_fraction) u_c where it was needed
@@ -568,7 +643,9 @@ template <typename T> class Controller {
   /// (their timeout), so neutral is where they are when the firmware (re)starts commanding.
   Vec5<T> limited(const Vec5<T>& u, bool rate) const noexcept {
     Vec5<T> out;
-    const T periods = sent_once_ ? T(since_send_) : T(1);
+    // Under the predicted hold the actuators are where the curve took them (held_.u_rad): one period's slew
+    // from there.
+    const T periods = sent_once_ && !curving() ? T(since_send_) : T(1);
     for (Eigen::Index i = 0; i < 5; ++i) {
       T x = u(i);
       if (!rate_unbounded_) {
@@ -637,6 +714,7 @@ template <typename T> class Controller {
   StepResult<T> held_{};
   [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoCoastState, CoastState<T>> cs_{};
   [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoFailedActuators, FailedActuators<T>> fa_{};
+  [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoPredictedHold, PredictedHold<T>> ph_{};
 };
 
 }  // namespace svfc::core

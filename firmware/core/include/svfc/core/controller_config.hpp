@@ -38,7 +38,7 @@ enum class ObserverInput : std::uint8_t { eta, applied };
 /// What the actuators do with a command between events: hold it (zero, the paper) or extrapolate it along the
 /// slope sent with it (first: u(t) = u_k + slope_k (t - t_k), within travel; in-process only so far, the
 /// ACT_CMD frame carries no slope).
-enum class CommandHold : std::uint8_t { zero, first };
+enum class CommandHold : std::uint8_t { zero, first, predicted };
 /// Axes the constrained allocation serves, in priority order (control_allocation.hpp's Axis).
 enum class AllocAxis : std::uint8_t { roll = 0, pitch = 1, yaw = 2, heave = 3 };
 
@@ -162,6 +162,9 @@ struct ControllerConfig {
   double residual_fraction = 0.0;
   CommandHold command_hold = CommandHold::zero;
   double slope_filter_s = 0.005;  ///< First-order hold: time constant of the command-slope estimate.
+  /// Predicted hold: how far the command curve an event sends reaches (whole periods, rounded; the curve holds
+  /// its end value after it).
+  double hold_span_s = 0.04;
   SensingConfig sensing{};
 
   model::VehicleParams vehicle{};  ///< The controller's model of the vehicle.
@@ -227,7 +230,8 @@ struct ControllerConfig {
     if (!positive(c.sensing.model_velocity_error_m_s2)) return fail("sensing.model_velocity_error_m_s2");
     if (!(nonneg(c.sensing.trigger_sigmas) && c.sensing.trigger_sigmas <= 100.0)) return fail("sensing.trigger_sigmas");
     if (!(std::isfinite(c.slope_filter_s) && c.slope_filter_s >= 0.0)) return fail("trigger.slope_filter_s");
-    if (c.command_hold == CommandHold::first && c.trigger_space == TriggerSpace::tau) return fail("trigger.hold");
+    if (c.command_hold != CommandHold::zero && c.trigger_space == TriggerSpace::tau) return fail("trigger.hold");
+    if (!(c.hold_span_s >= c.dt_s && c.hold_span_s <= 1.0)) return fail("trigger.hold_span_s");
     if (!(c.residual_fraction >= 0.0 && c.residual_fraction <= 1.0)) return fail("trigger.residual_fraction");
   }
   if (!(std::isfinite(c.lag_target_s) && c.lag_target_s >= 0.0)) return fail("controller.lag_target_s");

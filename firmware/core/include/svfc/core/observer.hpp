@@ -64,6 +64,9 @@ template <typename T> class Observer {
   void hold(const Vec3<T>& e2) noexcept { z1_ = e2; }
 
   [[nodiscard]] const Vec3<T>& z1() const noexcept { return z1_; }
+  /// z2 advanced by dt along its rate estimate z3, nothing else (Controller::forecast(): the disturbance
+  /// extrapolated over a prediction). O(1).
+  void extrapolate(T dt) noexcept { z2_ += dt * z3_; }
   /// The disturbance estimate, rad/s^2 in Euler-rate axes (estimates H Mf).
   [[nodiscard]] const Vec3<T>& z2() const noexcept { return z2_; }
   [[nodiscard]] const Vec3<T>& z3() const noexcept { return z3_; }

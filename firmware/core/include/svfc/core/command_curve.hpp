@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The predicted hold's command curve (trigger.hold = predicted, docs/model.md 4.12): between two events each
+// actuator follows
+//   u_j(t) = clamp(u0_j + b_j s + c_j s^2, -travel_j, travel_j),   s = min(t, span),
+// t the time since the event, instead of holding u0_j. b and c are the least-squares quadratic through u0 of
+// the commands the firmware's own closed loop would send over the span (Controller::forecast()); after the
+// span the curve holds its end value. Pure math: no allocation, no state beyond the coefficients.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+
+#include "svfc/core/math.hpp"
+
+namespace svfc::core {
+
+/// The curve an event sends. Cost: O(5) per at().
+template <typename T> struct CommandCurve {
+  Vec5<T> u0_rad = Vec5<T>::Zero();
+  Vec5<T> slope_rad_s = Vec5<T>::Zero();       ///< b
+  Vec5<T> curvature_rad_s2 = Vec5<T>::Zero();  ///< c (half the second derivative)
+  T span_s = T(0);
+
+  /// The command t_s seconds after the event, within travel (a command outside travel never leaves).
+  void at(T t_s, const Vec5<T>& travel_rad, Vec5<T>& out) const noexcept {
+    const T s = std::clamp(t_s, T(0), span_s);
+    for (Eigen::Index i = 0; i < 5; ++i) {
+      out(i) = std::clamp(u0_rad(i) + slope_rad_s(i) * s + curvature_rad_s2(i) * s * s, -travel_rad(i), travel_rad(i));
+    }
+  }
+};
+
+/// The least-squares fit of y_k - u0 = b t_k + c t_k^2 over the samples k = 1..n, t_k = k dt, accumulated one
+/// sample at a time (no buffer). The normal equations
+///   [S2 S3; S3 S4] [b; c] = [sum t y; sum t^2 y],   S_m = dt^m sum_{k=1..n} k^m,
+/// have the closed-form sums S2 = n(n+1)(2n+1)/6, S3 = (n(n+1)/2)^2, S4 = n(n+1)(2n+1)(3n^2+3n-1)/30 (times
+/// dt^m); their determinant is positive for n >= 2. n = 1 fits the line through the one sample (c = 0); n = 0
+/// holds u0. The sums are formed in double whatever T is, so a float build fits like the double one to T's
+/// rounding of the result. O(5) per add(), O(5) for finish().
+template <typename T> class CurveFit {
+ public:
+  void start(const Vec5<T>& u0, T dt) noexcept {
+    u0_ = u0;
+    dt_ = double(dt);
+    n_ = 0;
+    ty_.setZero();
+    t2y_.setZero();
+  }
+  /// The command of sample n + 1 (t = (n + 1) dt).
+  void add(const Vec5<T>& u) noexcept {
+    ++n_;
+    const double t = dt_ * double(n_);
+    for (Eigen::Index i = 0; i < 5; ++i) {
+      const double y = double(u(i)) - double(u0_(i));
+      ty_(i) += t * y;
+      t2y_(i) += t * t * y;
+    }
+  }
+  [[nodiscard]] std::uint32_t samples() const noexcept { return n_; }
+  /// The curve over the samples added (span n dt).
+  [[nodiscard]] CommandCurve<T> finish() const noexcept {
+    CommandCurve<T> c;
+    c.u0_rad = u0_;
+    c.span_s = T(dt_ * double(n_));
+    if (n_ == 0) return c;
+    const double n = double(n_), dt2 = dt_ * dt_;
+    const double s2 = dt2 * n * (n + 1.0) * (2.0 * n + 1.0) / 6.0;
+    if (n_ == 1) {
+      for (Eigen::Index i = 0; i < 5; ++i) c.slope_rad_s(i) = T(ty_(i) / s2);
+      return c;
+    }
+    const double s3 = dt2 * dt_ * (n * (n + 1.0) / 2.0) * (n * (n + 1.0) / 2.0);
+    const double s4 = dt2 * dt2 * n * (n + 1.0) * (2.0 * n + 1.0) * (3.0 * n * n + 3.0 * n - 1.0) / 30.0;
+    const double det = s2 * s4 - s3 * s3;
+    for (Eigen::Index i = 0; i < 5; ++i) {
+      c.slope_rad_s(i) = T((ty_(i) * s4 - t2y_(i) * s3) / det);
+      c.curvature_rad_s2(i) = T((s2 * t2y_(i) - s3 * ty_(i)) / det);
+    }
+    return c;
+  }
+
+ private:
+  Vec5<T> u0_ = Vec5<T>::Zero();
+  Eigen::Matrix<double, 5, 1> ty_ = Eigen::Matrix<double, 5, 1>::Zero(), t2y_ = Eigen::Matrix<double, 5, 1>::Zero();
+  double dt_ = 0.0;
+  std::uint32_t n_ = 0;
+};
+
+}  // namespace svfc::core
