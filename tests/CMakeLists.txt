@@ -66,6 +66,10 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bad_input_test.sh $<TARGET_FILE:svsim>
                                   $<TARGET_FILE:svfc>)
   set_tests_properties(bad_input PROPERTIES LABELS closed_loop)
+  # svsim run --codec --candump through tools/candump_decode.py (Debian's python3-canmatrix) against the trace.
+  add_test(NAME candump_decode COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/candump_decode_test.py
+                                       $<TARGET_FILE:svsim> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(candump_decode PROPERTIES LABELS closed_loop)
 endif()
 
 svfc_test(hal_tests LABEL unit

@@ -55,6 +55,7 @@ check "a coasting time of 2^31 periods and more (--set node.coast_ms=3e9)" "node
     --set node.coast_ms=3e9
 check "a re-entry faster than half the control rate (--set controller.reentry_rad_s=600)" "controller.reentry_rad_s" \
     "${run[@]}" --set controller.reentry_rad_s=600
+check "--candump without --codec" "--candump" "${run[@]}" --candump
 check "the predicted hold over the codec (--codec --set trigger.hold=predicted)" "trigger.hold" \
     "${run[@]}" --profile flyable --codec --set trigger.hold=predicted
 check "a predicted hold's span of 0 s (--set trigger.hold_span_s=0)" "trigger.hold_span_s" \

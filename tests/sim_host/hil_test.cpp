@@ -142,13 +142,14 @@ TEST(Hil, LockstepMatchesTheInProcessRunExactly) {
 TEST(Hil, LockstepWithARealSensorMatchesTheInProcessRunExactly) {
   REQUIRE_VCAN();
   // The mems sensor suite (noise, bias walk, INS error, quantisation, latency, jitter) on the simulator's
-  // side, its declaration (sensing.*) and the minimum inter-event time on svfc's: the same trace as in-process.
+  // side, its declaration (sensing.*) and the minimum inter-event time on svfc's: the same trace as in-process,
+  // and the same candump log (`svsim run --codec --candump`) but for its timestamps' epoch.
   const std::string h = dir("mems_lockstep"), c = dir("mems_codec");
   const std::vector<std::string> common{"--scenario", "pitch-sine", "--profile", "flyable", "--actuator", "servo",
                                         "--duration", "1", "--set", "sensor.preset=mems", "--set",
                                         "trigger.min_interval_s=0.01", "--quiet"};
-  std::vector<std::string> hil{"svsim", "hil", "--firmware", kFirmware, "--no-candump", "--out-dir", h};
-  std::vector<std::string> run{"svsim", "run", "--codec", "--out-dir", c};
+  std::vector<std::string> hil{"svsim", "hil", "--firmware", kFirmware, "--out-dir", h};
+  std::vector<std::string> run{"svsim", "run", "--codec", "--candump", "--out-dir", c};
   hil.insert(hil.end(), common.begin(), common.end());
   run.insert(run.end(), common.begin(), common.end());
   ASSERT_EQ(cli(hil), 0);
@@ -159,6 +160,24 @@ TEST(Hil, LockstepWithARealSensorMatchesTheInProcessRunExactly) {
   const nlohmann::json sh = load(h + "/summary.json"), sc = load(c + "/summary.json");
   for (const char* k : {"events", "steps", "trigger_ratio", "inter_event_s"}) EXPECT_EQ(sh[k], sc[k]) << k;
   EXPECT_GE(sh["inter_event_s"]["min"].get<double>(), 0.01 - 1e-9);
+  // The logs: line for line the same frames in the same order; each timestamp (sec.usec) the in-process one
+  // plus the lockstep run's start epoch, a whole second (both stamp the simulated time of the step).
+  std::istringstream lh(slurp(h + "/candump.log")), lc(slurp(c + "/candump.log"));
+  long lines = 0, epoch_s = -1;
+  for (std::string a, b; std::getline(lh, a);) {
+    ASSERT_TRUE(static_cast<bool>(std::getline(lc, b))) << "the in-process log ends at line " << lines;
+    const std::size_t ca = a.find(')'), cb = b.find(')');
+    ASSERT_TRUE(ca != std::string::npos && cb != std::string::npos && a.size() > 12 && b.size() > 12) << lines;
+    EXPECT_EQ(a.substr(ca), b.substr(cb)) << "line " << lines;
+    const long sa = std::stol(a.substr(1, a.find('.') - 1)), sb = std::stol(b.substr(1, b.find('.') - 1));
+    EXPECT_EQ(a.substr(a.find('.'), 7), b.substr(b.find('.'), 7)) << "the microseconds of line " << lines;
+    if (epoch_s < 0) epoch_s = sa - sb;
+    EXPECT_EQ(sa - sb, epoch_s) << "line " << lines;
+    ++lines;
+  }
+  std::string rest;
+  EXPECT_FALSE(static_cast<bool>(std::getline(lc, rest))) << "the in-process log is longer";
+  EXPECT_GT(lines, 3000) << "1 s: 3000 sensor frames at least";
 }
 
 TEST(Hil, SpinningLockstepIsTheBlockingRunExactly) {

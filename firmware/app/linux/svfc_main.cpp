@@ -442,7 +442,7 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
     std::cerr << " (" << f.silent << " fell silent, " << f.stuck << " stuck)";
   }
   const svfc::hal::BusCounters b = bus.counters();
-  std::cerr << ", tx failures " << c.tx_failures << " (each retried at the next step); bus: " << b.tx_dropped
+  std::cerr << ", tx failures " << c.tx_failures << " (a command frame retried at the next step); bus: " << b.tx_dropped
             << " tx dropped (queue full), " << b.tx_deadline_missed << " past their deadline, " << b.rx_overflow
             << " lost to receive-queue overflow, " << b.rx_error_frames << " error frames, " << b.bus_off_events
             << " bus-off";

@@ -119,6 +119,7 @@ struct RunCommand {
   std::string out_dir;
   bool quiet = false;
   bool codec = false;
+  bool candump = false;  ///< run: DIR/candump.log of the in-process bus (with --codec).
   bool can_fd = false;
   std::optional<double> data_bitrate_bit_s;
   std::string initial_attitude;
@@ -155,6 +156,7 @@ void add_run_options(CLI::App& app, RunCommand& rc) {
 /// --can-fd and --data-bitrate: refused where they mean nothing (before any output exists).
 void check_bus_options(const RunCommand& rc, bool bus) {
   if (rc.can_fd && !bus) throw ConfigError("--can-fd: only a run over a bus has one (add --codec)");
+  if (rc.candump && !bus) throw ConfigError("--candump: only a run over a bus has frames (add --codec)");
   if (rc.data_bitrate_bit_s && !rc.can_fd)
     throw ConfigError("--data-bitrate: only a CAN FD bus has a data phase (add --can-fd)");
   if (!rc.auth_key.empty() && !bus) throw ConfigError("--auth-key: only a run over a bus has frames (add --codec)");
@@ -278,6 +280,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   else if (rc.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + rc.scalar + "'");
   if (!rc.auth_key.empty()) opt.auth = load_auth(rc.auth_key, rc.auth_epoch_dir, true);
   make_out_dir(rc.out_dir);
+  if (rc.candump) opt.candump_path = rc.out_dir + "/candump.log";
   const nlohmann::json prov = provenance(rc, m, cfg);
   TraceOutput trace(rc);
   RunSummary s;
@@ -290,6 +293,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   s.extra["outcome"] = "completed";
   s.extra["provenance"] = prov;
   write_outputs(rc, s, trace.path());
+  if (rc.candump) std::cout << "wrote " << opt.candump_path << '\n';
   return kExitOk;
 }
 
@@ -536,6 +540,9 @@ int svsim_main(int argc, char** argv) {
   add_run_options(*run, rc);
   add_model_options(*run, run_model);
   run->add_flag("--codec", rc.codec, "Quantise sensors and commands through the CAN codec (compare with hil)");
+  run->add_flag("--candump", rc.candump,
+                "With --codec: write DIR/candump.log, every frame of the in-process bus in candump -l format "
+                "(simulated time from 0, interface vcan0; tools/candump_decode.py decodes it)");
 
   // hil
   CLI::App* hil = app.add_subcommand("hil", "Host-in-the-loop: svfc as a second process, talking only over SocketCAN");

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <memory>
 #include <optional>
 #include <cmath>
 #include <sstream>
@@ -152,6 +153,14 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   set_final_window(summary, opt.duration_s);
   // The bus traffic, counted as the host-in-the-loop runner counts it (same frames, same wire bits).
   TrafficMeter meter;
+  std::unique_ptr<CandumpLog> log;
+  if (!opt.candump_path.empty()) {
+    log = std::make_unique<CandumpLog>(opt.candump_path, "vcan0", 0.0);
+    if (!log->ok()) throw std::runtime_error("cannot write " + opt.candump_path);
+  }
+  const auto logged = [&log](double t_s, const svfc::hal::CanFrame& f) {
+    if (log) log->write(t_s, f);
+  };
   std::uint8_t base_ctr[5]{};
   std::array<svfc::hal::CanFrame, 5> reports{};
   std::array<svfc::hal::CanFrame, 3> sample{};
@@ -163,6 +172,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
     for (std::size_t i = 0; i < n; ++i) {
       (void)sim_bus->send(out[i]);
       meter.record_sync(out[i]);
+      logged(static_cast<double>(now_us) * 1e-6, out[i]);
     }
   };
   if (auth.on()) {
@@ -173,6 +183,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
       exchange_sync(0);
       for (svfc::hal::CanFrame f; sim_bus->receive(f) == svfc::Status::ok;) {
         meter.record_sync(f);
+        logged(0.0, f);
         svfc::hal::can::SecureLink::Delivery d;
         (void)auth.accept(f, d);
       }
@@ -193,6 +204,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
       for (std::size_t w = 0, nw = auth.secure(reports[i], wire); w < nw; ++w) {
         (void)sim_bus->send(wire[w]);
         meter.record(wire[w], FrameKind::feedback);
+        logged(t, wire[w]);
       }
     }
     const std::size_t ns = sensor.sample_frames(loop.state(), opt.can_fd, sample);
@@ -200,12 +212,14 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
       for (std::size_t w = 0, nw = auth.secure(sample[i], wire); w < nw; ++w) {
         (void)sim_bus->send(wire[w]);
         meter.record(wire[w], FrameKind::sensor);
+        logged(t, wire[w]);
       }
     }
     if (node.poll_bus()) node.stamp_sample(static_cast<std::uint64_t>(k));
     (void)fw_secured.service();
     const svfc::app::StepOutcome out = node.step(static_cast<std::uint64_t>(k));
     for (svfc::hal::CanFrame f; sim_bus->receive(f) == svfc::Status::ok;) {
+      logged(t, f);
       if (svfc::hal::can::is_sync_frame(f)) {
         meter.record_sync(f);
       } else {

@@ -30,6 +30,10 @@ struct ClosedLoopOptions {
   /// Authenticated frames (codec runs; hal/can/secured.hpp): both ends keyed, the start-up handshake before
   /// step 0, then the same run with secured frames (the trace is unchanged; the bits are not).
   AuthOptions auth{};
+  /// Codec runs: every frame of the in-process bus written here in candump -l format (`svsim run --codec
+  /// --candump`), stamped with the simulated time from 0 on interface vcan0, so that the file differs from a
+  /// lockstep host-in-the-loop run's candump.log in its timestamps only. Empty: none.
+  std::string candump_path;
 };
 
 /// Called once per control step, in order.
@@ -40,7 +44,7 @@ using StepSink = std::function<void(const StepRecord&)>;
 RunSummary run_closed_loop(const SimConfig& cfg, const Scenario& scenario, const ClosedLoopOptions& opt,
                            const StepSink& sink = {});
 
-/// ConfigError when cfg asks for what the bus's frames cannot carry (trigger.hold = first): the codec and
+/// ConfigError when cfg asks for what the bus's frames cannot carry (trigger.hold = first or predicted): the codec and
 /// host-in-the-loop runners call it first.
 void check_bus_carries(const SimConfig& cfg);
 
