@@ -49,6 +49,7 @@ check "--out-dir under a file" "--out-dir" "$svsim" run --out-dir afile/x --dura
 check "--config names a FIFO" "fifo" "${run[@]}" --config fifo
 check "--config names a directory" "adir" "${run[@]}" --config adir
 check "--scenario names a FIFO" "fifo" "${run[@]}" --scenario ./fifo
+check "an element beyond a list key (--set controller.p[3]=1)" "controller.p[3]" "${run[@]}" --set "controller.p[3]=1"
 check "a hexadecimal key value (--set controller.chi2=0x10)" "controller.chi2" "${run[@]}" --set controller.chi2=0x10
 check "a negative coasting time (--set node.coast_ms=-1)" "node.coast_ms" "${run[@]}" --set node.coast_ms=-1
 check "a coasting time of 2^31 periods and more (--set node.coast_ms=3e9)" "node.coast_ms" "${run[@]}" \
@@ -99,6 +100,8 @@ check "100000 worker threads (--jobs)" "--jobs" "${sweep[@]}" --jobs 100000 --ou
 check "a negative campaign seed (--seed -1)" "--seed" "${sweep[@]}" --seed -1 --out c.csv
 check "the same key twice in --grid" "controller.chi2" "${sweep[@]}" --grid controller.chi2=100,200 \
   --grid controller.chi2=300 --out c.csv
+check "a key and its element in one --grid" "controller.chi2" "${sweep[@]}" --grid controller.chi2=100,200 \
+  --grid "controller.chi2[1]=300" --out c.csv
 [[ ! -e c.csv ]] || { echo "  FAIL: a refused campaign wrote c.csv" >&2; failed=$((failed + 1)); }
 "${sweep[@]}" --grid controller.chi2=100,200 --seed 1 --out done.csv --jobs 1 >/dev/null 2>&1 ||
   { echo "  FAIL: the reference campaign did not run" >&2; failed=$((failed + 1)); }

@@ -207,5 +207,29 @@ TEST(Campaign, RowsCarryTheirSettingsAndStatus) {
   EXPECT_NE(text.find("--set trigger.a_et=0.05"), std::string::npos);  // the rerun names the swept key
 }
 
+TEST(Campaign, AGridOverOneElementOfAListKeySetsThatElementOnly) {
+  const GridAxis g = parse_grid("controller.p[1]=30,40");
+  EXPECT_EQ(g.key, "controller.p[1]");
+  EXPECT_THROW((void)parse_grid("controller.p[3]=1,2"), ConfigError) << "controller.p has three elements";
+  EXPECT_THROW((void)parse_grid("vehicle.mass_kg[0]=1,2"), ConfigError) << "not a list";
+  CampaignSpec s;
+  s.grid.push_back(g);
+  s.grid.push_back(parse_grid("controller.p[2]=50"));
+  EXPECT_EQ(enumerate_runs(s).size(), 2u) << "two elements of one key do not overlap";
+  s.grid.push_back(parse_grid("controller.p=1,2"));
+  EXPECT_THROW((void)enumerate_runs(s), ConfigError) << "the whole key overlaps its elements";
+  const CampaignBase base = small_base();
+  CampaignSpec run;
+  run.grid.push_back(parse_grid("controller.chi2[0]=200,300"));
+  run.out_path = temp_path("element.csv");
+  run.progress = false;
+  const CampaignResult r = run_campaign(run, base);
+  EXPECT_EQ(r.ok, 2);
+  const std::string text = read_all(run.out_path);
+  EXPECT_NE(text.find(",controller_chi2_0,"), std::string::npos) << text.substr(0, 300);
+  // The rerun column carries the whole key: element 0 changed, the paper's 180, 180 kept.
+  EXPECT_NE(text.find("--set controller.chi2=300,180,180"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace svsim

@@ -66,6 +66,34 @@ TEST(Config, BadKeysAndValuesNameTheKeyAndTheReason) {
   EXPECT_EQ(c.firmware.controller.vehicle.mass_kg, 22.0) << "a rejected value must leave the configuration unchanged";
 }
 
+TEST(Config, OneElementOfAListKeyIsAddressedByItsIndex) {
+  SimConfig c{};
+  apply_setting(c, "controller.p", "30,40,40");
+  apply_setting(c, "limits.travel_rad", "0.349,0.436,0.436,0.436,0.436");
+  ASSERT_EQ(get_setting(c, "trigger.g_effect"), "0.5,0.05,0.05,0.05");
+  apply_setting(c, "controller.p[1]", "55");
+  EXPECT_EQ(c.firmware.controller.p, (std::array<double, 3>{30.0, 55.0, 40.0})) << "the others are kept";
+  apply_setting(c, " trigger.g_effect[2] ", " 1.76");
+  EXPECT_EQ(c.firmware.controller.g_effect, (std::array<double, 4>{0.5, 0.05, 1.76, 0.05}));
+  EXPECT_EQ(get_setting(c, "trigger.g_effect[2]"), "1.76");
+  apply_assignment(c, "limits.travel_rad[4]=0.3");
+  EXPECT_EQ(c.firmware.controller.limits.travel_rad[4], 0.3);
+  EXPECT_EQ(c.firmware.controller.limits.travel_rad[3], 0.436);
+  // Errors name the key as written; the configuration is left as it was.
+  EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[3]", "1"); }),
+            "key 'controller.p[3]': index 3 is out of range: 'controller.p' has 3 elements (0 to 2)");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[-1]", "1"); }),
+            "key 'controller.p[-1]': an element is addressed as KEY[i], i a whole number from 0");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[1]", "1,2"); }),
+            "key 'controller.p[1]': an element takes one value");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[0]", "-1"); }), "key 'controller.p[0]': must be > 0, got -1");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "vehicle.mass_kg[0]", "1"); }),
+            "key 'vehicle.mass_kg[0]': 'vehicle.mass_kg' is not a list: set it without an index");
+  EXPECT_EQ(error_of([&] { apply_setting(c, "controller.pp[0]", "1"); }),
+            "key 'controller.pp[0]': unknown key (svsim keys lists them all)");
+  EXPECT_EQ(c.firmware.controller.p, (std::array<double, 3>{30.0, 55.0, 40.0}));
+}
+
 TEST(Config, CrossChecksNameTheKey) {
   SimConfig c{};
   apply_setting(c, "plant.dt_s", "0.0003");

@@ -67,15 +67,30 @@ bool is_init_key(const std::string& k) {
 /// A key the campaign may sweep: a configuration key or an initial-attitude offset.
 void check_key(const std::string& option, const std::string& key) {
   if (is_init_key(key)) return;
+  // KEY or one element of a list key, KEY[i] (svfc::config::Registry::apply).
+  const std::string base = key.substr(0, key.find('['));
   bool known = false;
-  for (const ConfigKey& k : list_keys()) known = known || k.key == key;
+  for (const ConfigKey& k : list_keys()) known = known || k.key == base;
   if (!known)
     bad(option + ": unknown key '" + key + "' (svsim keys; or init.dphi_rad, init.dtheta_rad, init.dpsi_rad)");
+  if (base != key) {
+    try {
+      (void)get_setting(SimConfig{}, key);
+    } catch (const ConfigError&) {
+      std::string why = option;
+      why.append(": '").append(key).append("' is not an element of '").append(base);
+      why.append("' (KEY[i], i from 0 below its length)");
+      bad(why);
+    }
+  }
 }
 
+/// The CSV column of a key: dots to underscores, an element's index after one (controller.p[1]: controller_p_1).
 std::string column_name(const std::string& key) {
   std::string c = key;
   std::replace(c.begin(), c.end(), '.', '_');
+  std::replace(c.begin(), c.end(), '[', '_');
+  c.erase(std::remove(c.begin(), c.end(), ']'), c.end());
   return c;
 }
 
@@ -266,9 +281,15 @@ std::vector<RunPoint> enumerate_runs(const CampaignSpec& spec) {
   if (spec.mc_runs > 0) {
     for (const Distribution& d : spec.distributions) keys.push_back(d.key);
   }
+  // A list key and one of its elements (controller.p and controller.p[1]) overlap as well: which one won
+  // would depend on the order.
+  const auto base = [](const std::string& k) { return k.substr(0, k.find('[')); };
   for (std::size_t i = 0; i < keys.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
       if (keys[i] == keys[j]) bad("--grid/--dist: key '" + keys[i] + "' is given twice");
+      if (base(keys[i]) == base(keys[j]) && (keys[i] == base(keys[i]) || keys[j] == base(keys[j]))) {
+        bad("--grid/--dist: key '" + keys[i] + "' overlaps '" + keys[j] + "'");
+      }
     }
   }
   long grid_points = 1;
@@ -303,9 +324,9 @@ std::vector<RunPoint> enumerate_runs(const CampaignSpec& spec) {
 
 std::string campaign_header(const CampaignSpec& spec) {
   std::string h = "index,seed,status,t_diverged_s";
-  for (const GridAxis& g : spec.grid) h += "," + column_name(g.key);
+  for (const GridAxis& g : spec.grid) h.append(",").append(column_name(g.key));
   if (spec.mc_runs > 0) {
-    for (const Distribution& d : spec.distributions) h += "," + column_name(d.key);
+    for (const Distribution& d : spec.distributions) h.append(",").append(column_name(d.key));
   }
   h +=
       ",converged,trigger_ratio,rms_phi_deg,rms_theta_deg,rms_psi_deg,max_phi_deg,max_theta_deg,max_psi_deg,"

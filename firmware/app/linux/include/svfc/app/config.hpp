@@ -76,14 +76,56 @@ template <typename C> class Registry {
   }
 
   /// Set one key from its text. `unknown` is the reason given for a key that is not in this registry.
+  /// KEY[i]=VALUE sets element i (from 0) of a list key (controller.p[1]=30) and keeps the others; the
+  /// whole list then goes through the key's own checks. Errors name the key as written.
   [[nodiscard]] std::optional<Error> apply(C& c, std::string_view key, std::string_view value,
                                            const std::string& unknown = "unknown key") const {
     const std::string name = trim(key);
-    const Key<C>* k = find(name);
+    std::string base, why;
+    std::size_t index = 0;
+    if (std::optional<Error> e = element_of(name, base, index, unknown)) return e;
+    const Key<C>* k = find(base);
     // A blank key (a TOML quoted key of spaces) is named as written, so that the error still names it.
     if (k == nullptr) return Error{name.empty() ? std::string(key) : name, unknown, {}};
-    std::string why = k->set(c, value);
+    if (base.size() == name.size()) {
+      why = k->set(c, value);
+    } else {
+      std::vector<std::string> parts = split_list(k->get(c));
+      if (parts.size() < 2) return Error{name, "'" + base + "' is not a list: set it without an index", {}};
+      if (index >= parts.size()) {
+        return Error{name,
+                     "index " + std::to_string(index) + " is out of range: '" + base + "' has " +
+                         std::to_string(parts.size()) + " elements (0 to " + std::to_string(parts.size() - 1) + ")",
+                     {}};
+      }
+      if (value.find(',') != std::string_view::npos) return Error{name, "an element takes one value", {}};
+      parts[index] = trim(value);
+      std::string joined;
+      for (std::size_t i = 0; i < parts.size(); ++i) joined += (i == 0 ? "" : ",") + parts[i];
+      why = k->set(c, joined);
+    }
     if (!why.empty()) return Error{name, std::move(why), {}};
+    return std::nullopt;
+  }
+
+  /// KEY or KEY[i] split into the key and the element's index (none: index 0 and base == name). An index is
+  /// a decimal whole number of at most 3 digits.
+  [[nodiscard]] static std::optional<Error> element_of(const std::string& name, std::string& base, std::size_t& index,
+                                                       const std::string& unknown) {
+    base = name;
+    index = 0;
+    const std::size_t open = name.find('[');
+    if (open == std::string::npos) {
+      if (name.find(']') != std::string::npos) return Error{name, unknown, {}};
+      return std::nullopt;
+    }
+    const std::string digits = name.substr(open + 1, name.size() - open - 2);
+    if (name.back() != ']' || digits.empty() || digits.size() > 3 ||
+        digits.find_first_not_of("0123456789") != std::string::npos) {
+      return Error{name, "an element is addressed as KEY[i], i a whole number from 0", {}};
+    }
+    base = name.substr(0, open);
+    index = static_cast<std::size_t>(std::stoul(digits));
     return std::nullopt;
   }
 
@@ -116,11 +158,29 @@ template <typename C> class Registry {
     return apply_all(c, list, path, unknown);
   }
 
-  /// The value of a key as it would be written (empty optional for an unknown key).
+  /// The value of a key as it would be written, or of one element of a list key (KEY[i]); an empty optional
+  /// for an unknown key or an element it does not have.
   [[nodiscard]] std::optional<std::string> get(const C& c, std::string_view name) const {
-    const Key<C>* k = find(name);
+    std::string base;
+    std::size_t index = 0;
+    if (element_of(std::string(name), base, index, {})) return std::nullopt;
+    const Key<C>* k = find(base);
     if (k == nullptr) return std::nullopt;
-    return k->get(c);
+    if (base.size() == name.size()) return k->get(c);
+    const std::vector<std::string> parts = split_list(k->get(c));
+    if (parts.size() < 2 || index >= parts.size()) return std::nullopt;
+    return parts[index];
+  }
+
+  /// A value's comma-separated parts, each trimmed.
+  static std::vector<std::string> split_list(std::string_view s) {
+    std::vector<std::string> out;
+    for (std::size_t b = 0;;) {
+      const std::size_t e = s.find(',', b);
+      out.push_back(trim(s.substr(b, e == std::string_view::npos ? std::string_view::npos : e - b)));
+      if (e == std::string_view::npos) return out;
+      b = e + 1;
+    }
   }
 
   static std::string trim(std::string_view s) {
