@@ -24,6 +24,14 @@ struct CavityAtTail {
 };
 
 [[nodiscard]] inline CavityAtTail cavity_at_tail(const VehicleParams& p) noexcept {
+#if defined(SVFC_CONSTRAINED_FLASH) && SVFC_CONSTRAINED_FLASH
+  // The 64 KiB board images: double pow and its 4 KiB of tables are used nowhere else there (the law flies
+  // powf), and exp(y log x) gives the same value to a few ulp (set-up time only; the self-test's reference
+  // comparison holds). Every other build keeps std::pow, so the host's numbers stay bit for bit.
+  const auto power = [](double x, double y) { return std::exp(y * std::log(x)); };
+#else
+  const auto power = [](double x, double y) { return std::pow(x, y); };
+#endif
   const double sigma = p.cavitation_number;
   const double a = std::sqrt(0.82 * (1.0 + sigma) / sigma);
   const double s = 1.92 / sigma - 3.0;
@@ -31,10 +39,10 @@ struct CavityAtTail {
   const double c = 1.0 - 4.5 * sigma / (1.0 + sigma);
   CavityAtTail out{0.0, 0.0, 0.0, false};
   if (!(s > 0.0) || !(k1 > 0.0)) return out;
-  const double k2 = 1.0 - c * std::pow(k1, 40.0 / 17.0);
+  const double k2 = 1.0 - c * power(k1, 40.0 / 17.0);
   if (!(k2 > 0.0)) return out;
   out.radius_m = p.cavitator_radius_m * a * std::sqrt(k2);
-  out.contraction_m_s = (20.0 / 17.0) * a * p.speed_m_s * c * std::pow(k1, 23.0 / 17.0) / (std::sqrt(k2) * s);
+  out.contraction_m_s = (20.0 / 17.0) * a * p.speed_m_s * c * power(k1, 23.0 / 17.0) / (std::sqrt(k2) * s);
   out.planing_onset_rad = (out.radius_m - p.tail_radius_m) / p.length_m;
   out.valid = true;
   return out;
