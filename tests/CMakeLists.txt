@@ -70,6 +70,10 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME candump_decode COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/candump_decode_test.py
                                        $<TARGET_FILE:svsim> ${PROJECT_SOURCE_DIR})
   set_tests_properties(candump_decode PROPERTIES LABELS closed_loop)
+  # tools/plot_run.py and tools/plot_figures.py on svsim's outputs (Debian's python3-matplotlib).
+  add_test(NAME plot_tools COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_tools_test.py
+                                   $<TARGET_FILE:svsim> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(plot_tools PROPERTIES LABELS closed_loop)
 endif()
 
 svfc_test(hal_tests LABEL unit

@@ -3,8 +3,9 @@
 """Turn svsim traces into the paper's figures (PNG).
 
 Usage: /usr/bin/python3 tools/plot_figures.py RUNS_DIR OUT_DIR
-RUNS_DIR holds the run directories that scripts/main.sh writes: paper-4.1, paper-4.1-no-trigger,
-paper-4.2-case1, paper-4.2-case2 (each with trace.csv). Missing runs are reported and their figures skipped.
+RUNS_DIR holds the run directories that scripts/main.sh writes: hil-paper-4.1, hil-paper-4.1-no-trigger,
+hil-paper-4.2-case1, hil-paper-4.2-case2 (each with trace.csv; the same names without hil- are taken too).
+Missing runs are reported and their figures skipped; with none of them it draws nothing and exits 1.
 """
 import csv
 import math
@@ -127,11 +128,16 @@ def main(argv):
     os.makedirs(out_dir, exist_ok=True)
     runs = {}
     for name in ("paper-4.1", "paper-4.1-no-trigger", "paper-4.2-case1", "paper-4.2-case2"):
-        path = os.path.join(runs_dir, name, "trace.csv")
-        if os.path.exists(path):
-            runs[name] = load(path)
+        # scripts/main.sh names its runs hil-NAME; a folder of svsim run outputs may use NAME itself.
+        paths = [os.path.join(runs_dir, d, "trace.csv") for d in ("hil-" + name, name)]
+        found = [p for p in paths if os.path.exists(p)]
+        if found:
+            runs[name] = load(found[0])
         else:
-            print("missing", path, "- its figures are skipped", file=sys.stderr)
+            print("missing", " and ".join(paths), "- its figures are skipped", file=sys.stderr)
+    if not runs:
+        print("plot_figures: no run of the paper's scenarios in %s: nothing drawn" % runs_dir, file=sys.stderr)
+        return 1
     if "paper-4.1" in runs and "paper-4.1-no-trigger" in runs:
         angles(runs["paper-4.1-no-trigger"], runs["paper-4.1"], ("without trigger", "with trigger"),
                "Sec. 4.1: attitude vs reference with and without the event trigger (Fig. 7/8)", out_dir,
@@ -151,4 +157,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    main(sys.argv)
+    sys.exit(main(sys.argv))
