@@ -16,8 +16,10 @@ here. The CSV has one row per signal:
 t_s is the log's timestamp in s, id hexadecimal, value the physical value (a named value for the DBC's value
 tables), crc_ok and counter_ok 1 or 0 (the counter of an ID's first frame counts as ok). Frames the DBC does
 not describe (the authenticated layouts, the 29-bit sync frames, a stranger's IDs) are counted per ID on
-stderr and not written. A progress line (frames done, rate, time left) goes to stderr. Exit 0 when every
-described frame passed both checks, 1 when one did not, 2 on a bad argument or an unreadable file.
+stderr and not written, as are remote requests; a frame on a described ID in another length or format (classic
+or CAN FD) is a failure. A progress line (frames done, rate, time left) goes to stderr. Exit 0 when frames
+were decoded and every one passed both checks, 1 when one did not or none was decoded, 2 on a bad argument,
+an unreadable file or a DBC without messages.
 Only /usr/bin/python3 with Debian's python3-canmatrix.
 """
 import argparse
@@ -29,7 +31,7 @@ import sys
 import time
 import warnings
 
-LINE = re.compile(r"^\((\d+)\.(\d{6})\)\s+(\S+)\s+([0-9A-Fa-f]{3}|[0-9A-Fa-f]{8})#(#[0-9A-Fa-f])?([0-9A-Fa-f]*|R)\s*$")
+LINE = re.compile(r"^\((\d+)\.(\d{6})\)\s+(\S+)\s+([0-9A-Fa-f]{3}|[0-9A-Fa-f]{8})#(#[0-9A-Fa-f])?(R\d*|[0-9A-Fa-f]*)\s*$")
 
 
 def crc8_j1850(data_id, payload):
@@ -44,12 +46,19 @@ def crc8_j1850(data_id, payload):
 
 
 def parse_line(text):
-    """(t_s, id, extended, data bytes) of one candump -l line, or None when it is not one."""
+    """(t_s, id, extended, fd, rtr, data bytes) of one candump -l line (`ID#DATA`, `ID##FDATA` for CAN FD,
+    `ID#R` or `ID#Rn` for a remote request), or None when it is not one."""
     m = LINE.match(text)
-    if m is None or m.group(6) == "R" or len(m.group(6)) % 2:
+    if m is None:
+        return None
+    payload, rtr = m.group(6), m.group(6).startswith("R")
+    if rtr and m.group(5):
+        return None  # CAN FD has no remote frames
+    if not rtr and len(payload) % 2:
         return None
     t = int(m.group(1)) + int(m.group(2)) * 1e-6
-    return t, int(m.group(4), 16), len(m.group(4)) == 8, bytes.fromhex(m.group(6))
+    return t, int(m.group(4), 16), len(m.group(4)) == 8, m.group(5) is not None, rtr, \
+        b"" if rtr else bytes.fromhex(payload)
 
 
 def main():
@@ -67,14 +76,25 @@ def main():
     logging.getLogger("canmatrix").setLevel(logging.ERROR)  # its notes on the formats it cannot read
     import canmatrix.formats
 
-    db = canmatrix.formats.loadp_flat(a.dbc)
-    frames = {fr.arbitration_id.id: fr for fr in db.frames}
+    why = ""
+    try:
+        db = canmatrix.formats.loadp_flat(a.dbc)
+    except Exception as e:  # canmatrix raises what its parser meets
+        db, why = None, ": " + str(e)
+    frames = {fr.arbitration_id.id: fr for fr in db.frames} if db is not None else {}
+    if not frames:
+        print("candump_decode: --dbc: '%s' describes no message%s" % (a.dbc, why), file=sys.stderr)
+        return 2
     with open(a.log, encoding="ascii", errors="replace") as f:
         lines = f.read().splitlines()
-    out = sys.stdout if a.out == "-" else open(a.out, "w", newline="")
+    try:
+        out = sys.stdout if a.out == "-" else open(a.out, "w", newline="")
+    except OSError as e:
+        print("candump_decode: --out: cannot write '%s': %s" % (a.out, e.strerror), file=sys.stderr)
+        return 2
     w = csv.writer(out)
     w.writerow(["t_s", "id", "message", "signal", "value", "unit", "crc_ok", "counter_ok"])
-    undescribed, unparsed, bad_crc, bad_counter, decoded = {}, 0, 0, 0, 0
+    undescribed, unparsed, bad_crc, bad_counter, bad_shape, remote, decoded = {}, 0, 0, 0, 0, 0, 0
     last_counter = {}
     t0, n = time.monotonic(), len(lines)
     for i, text in enumerate(lines):
@@ -82,11 +102,17 @@ def main():
         if p is None:
             unparsed += 1
             continue
-        t, fid, extended, data = p
+        t, fid, extended, fd, rtr, data = p
+        if rtr:
+            remote += 1  # the protocol sends none: a stranger's
+            continue
         fr = None if extended else frames.get(fid)
-        if fr is None or len(data) != fr.size:
+        if fr is None:
             key = "%X%s" % (fid, " (extended)" if extended else "")
             undescribed[key] = undescribed.get(key, 0) + 1
+            continue
+        if len(data) != fr.size or fd != bool(getattr(fr, "is_fd", False)):
+            bad_shape += 1  # a described ID in another length or format: not this protocol's frame
             continue
         crc_ok = len(data) >= 2 and crc8_j1850(fid, data[1:]) == data[0]
         counter = data[1] & 0x0F if len(data) >= 2 else 0
@@ -106,11 +132,17 @@ def main():
             sys.stderr.flush()
     if out is not sys.stdout:
         out.close()
-    sys.stderr.write("\rcandump_decode: %d frames decoded through %s; CRC failures %d, counter gaps %d%s%s\n" % (
-        decoded, os.path.basename(a.dbc), bad_crc, bad_counter,
-        "; not in the DBC: " + ", ".join("%s x%d" % kv for kv in sorted(undescribed.items())) if undescribed else "",
-        "; %d lines not candump -l frames" % unparsed if unparsed else ""))
-    return 0 if bad_crc == 0 and bad_counter == 0 else 1
+    sys.stderr.write("\rcandump_decode: %d frames decoded through %s; CRC failures %d, counter gaps %d, frames of a "
+                     "described ID in another length or format %d%s%s%s\n" % (
+                         decoded, os.path.basename(a.dbc), bad_crc, bad_counter, bad_shape,
+                         "; not in the DBC: " + ", ".join("%s x%d" % kv for kv in sorted(undescribed.items()))
+                         if undescribed else "",
+                         "; %d remote requests" % remote if remote else "",
+                         "; %d lines not candump -l frames" % unparsed if unparsed else ""))
+    if decoded == 0:
+        print("candump_decode: no frame of %s in %s" % (os.path.basename(a.dbc), a.log), file=sys.stderr)
+        return 1
+    return 0 if bad_crc == 0 and bad_counter == 0 and bad_shape == 0 else 1
 
 
 if __name__ == "__main__":

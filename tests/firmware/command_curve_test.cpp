@@ -199,6 +199,75 @@ TEST(PredictedHold, ItsSpanIsCheckedAndTheTauTriggerHasNone) {
   EXPECT_EQ(Controller<double>(c).config_status(), Status::ok);
   c.trigger_space = TriggerSpace::tau;
   EXPECT_EQ(Controller<double>(c).config_status(), Status::invalid_config);
+  // The span is the predicted hold's alone: a control period longer than it is fine under the zero-order hold.
+  ControllerConfig z = flyable_like(CommandHold::zero, 0.04, true);
+  z.dt_s = 0.05;
+  EXPECT_EQ(Controller<double>(z).config_status(), Status::ok);
+  z.command_hold = CommandHold::predicted;
+  EXPECT_EQ(Controller<double>(z).config_status(), Status::invalid_config) << "a span shorter than one period";
+}
+
+TEST(PredictedHold, ASlewLimitedCurveStaysWithinSlewAtEveryPeriodAndWithinTravel) {
+  // A large error (0.3 rad of pitch, 2 rad/s of roll rate): the law asks for more than the servos can slew, so
+  // the forecast's commands sit on the slew limit and the fitted curve must be cut to it. Slew 10.5 rad/s at
+  // 1 ms: no period's change beyond 0.0105 rad, from the event's command on, and no command beyond travel.
+  Controller<double> c(flyable_like(CommandHold::predicted, 0.04, true));
+  Measurement<double> m;
+  m.euler_rad = Vec3<double>(0.0, 0.3, 0.0);
+  m.omega_body_rad_s = Vec3<double>(2.0, 0.0, 0.0);
+  const Reference<double> ref{};
+  Vec5<double> last = c.step(m, ref).u_rad;
+  double steepest = 0.0;
+  for (int k = 1; k <= 40; ++k) {
+    const StepResult<double>& r = c.coast(ref);
+    ASSERT_EQ(r.status, Status::ok);
+    for (int i = 0; i < 5; ++i) {
+      steepest = std::max(steepest, std::abs(r.u_rad(i) - last(i)));
+      EXPECT_LE(std::abs(r.u_rad(i) - last(i)), 10.5 * kDt * (1 + 1e-9)) << "k " << k << " actuator " << i;
+      EXPECT_LE(std::abs(r.u_rad(i)), travel()(i) * (1 + 1e-12)) << "k " << k << " actuator " << i;
+    }
+    last = r.u_rad;
+  }
+  EXPECT_GT(steepest, 0.9 * 10.5 * kDt) << "the case reaches the slew limit: the test compares something";
+}
+
+TEST(PredictedHold, TheForecastFliesTheReferenceAtConstantAcceleration) {
+  // A reference that moves (pitch at 0.4 rad/s accelerating at 2 rad/s^2, yaw at -0.1 rad/s): the forecast
+  // must fly r(t) = r0 + t r0' + t^2 r0'' / 2 (exact for this reference), which the periodic controller here is
+  // given step by step from that formula. The curve is then the least-squares fit of what it sends.
+  const int n = 20;
+  Controller<double> curved(flyable_like(CommandHold::predicted, n * kDt, true));
+  Controller<double> periodic(flyable_like(CommandHold::zero, n * kDt, false));
+  Reference<double> r0;
+  r0.x1d_dot_rad_s = Vec3<double>(0.0, 0.4, -0.1);
+  r0.x1d_ddot_rad_s2 = Vec3<double>(0.0, 2.0, 0.0);
+  const auto at = [&](int k) {
+    const double t = k * kDt;
+    Reference<double> r = r0;
+    r.x1d_rad = t * r0.x1d_dot_rad_s + (t * t / 2.0) * r0.x1d_ddot_rad_s2;
+    r.x1d_dot_rad_s = r0.x1d_dot_rad_s + t * r0.x1d_ddot_rad_s2;
+    return r;
+  };
+  Measurement<double> m;
+  m.omega_body_rad_s = Vec3<double>(0.0, 0.4, -0.1);  // on the reference's rates, 1e-4 rad off in roll
+  m.euler_rad = Vec3<double>(1e-4, 0.0, 0.0);
+  const Vec5<double> u0 = curved.step(m, at(0)).u_rad;
+  ASSERT_EQ(u0, periodic.step(m, at(0)).u_rad);
+  std::vector<Vec5<double>> y;
+  for (int k = 1; k <= n; ++k) y.push_back(periodic.coast(at(k)).u_rad);
+  Eigen::MatrixXd a(n, 2);
+  for (int k = 1; k <= n; ++k) a.row(k - 1) << k * kDt, k * kDt * k * kDt;
+  const StepResult<double>& r = curved.coast(at(1));
+  ASSERT_FALSE(r.event);
+  double moved = 0.0;
+  for (int i = 0; i < 5; ++i) {
+    Eigen::VectorXd rhs(n);
+    for (int j = 0; j < n; ++j) rhs(j) = y[static_cast<std::size_t>(j)](i) - u0(i);
+    const Eigen::Vector2d bc = a.colPivHouseholderQr().solve(rhs);
+    EXPECT_NEAR(r.u_rad(i), u0(i) + bc(0) * kDt + bc(1) * kDt * kDt, 1e-10) << i;
+    moved = std::max(moved, std::abs(bc(0)));
+  }
+  EXPECT_GT(moved, 1e-3) << "the reference's motion moves the commands";
 }
 
 }  // namespace

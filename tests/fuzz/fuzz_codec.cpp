@@ -88,6 +88,9 @@ constexpr RefField kRefPsiVelocity[3] = {{16, 20, 1e-5}, {36, 14, 1e-2}, {50, 14
 /// SENS_SAMPLE_FD (CAN FD, 20 bytes): phi theta psi p q r v w back to back from bit 16; sequence at bit 152.
 constexpr RefField kRefSampleFd[8] = {{16, 20, 1e-5}, {36, 20, 1e-5},  {56, 20, 1e-5},  {76, 16, 1e-3},
                                       {92, 16, 1e-3}, {108, 16, 1e-3}, {124, 14, 1e-2}, {138, 14, 1e-2}};
+/// ACT_CRV (0x0A8-0x0AC, 8 bytes): age 16|6 unsigned, then u0 22|19 (1e-5 rad), b 41|12 (1e-2 rad/s), c 53|11
+/// (0.25 rad/s^2).
+constexpr RefField kRefCurve[3] = {{22, 19, 1e-5}, {41, 12, 1e-2}, {53, 11, 0.25}};
 constexpr std::uint32_t kRefSampleFdId = 0x113;
 constexpr std::uint8_t kRefSampleFdLen = 20;
 
@@ -156,6 +159,34 @@ void decode_all(const CanFrame& f) {
       CanFrame g;
       FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "an accepted command does not encode again: " + what);
       FUZZ_CHECK(same_frame(f, g), "re-encoding an accepted command changes it: " + what + " -> " + describe(g));
+    }
+  }
+
+  {  // Actuator curve (the predicted hold): the keepalive flag, the age, three signed values.
+    const can::ActuatorCurve sentinel{7, 123.25, -4.5, 9.0, 99, true};
+    can::ActuatorCurve m = sentinel;
+    std::uint8_t ctr = kSentinelCounter;
+    const Status s = can::decode(f, m, ctr);
+    Status e = expected_header(f, f.id >= 0x0A8 && f.id <= 0x0AC, 8, can::kFlagKeepalive);
+    for (const RefField& d : kRefCurve) {
+      if (e == Status::ok && field_at(f, d) == not_available(d)) e = Status::value_not_available;
+    }
+    FUZZ_CHECK(s == e, "curve decode: " + got(s, e) + " for " + what);
+    if (s != Status::ok) {
+      FUZZ_CHECK(m.index == sentinel.index && m.deflection_rad == sentinel.deflection_rad &&
+                     m.age_periods == sentinel.age_periods && ctr == kSentinelCounter,
+                 "a failed curve decode wrote its output: " + what);
+    } else {
+      ++accepted;
+      FUZZ_CHECK(m.index == f.id - 0x0A8U, what);
+      FUZZ_CHECK(m.deflection_rad == static_cast<double>(field_at(f, kRefCurve[0])) * kRefCurve[0].lsb &&
+                     m.slope_rad_s == static_cast<double>(field_at(f, kRefCurve[1])) * kRefCurve[1].lsb &&
+                     m.curvature_rad_s2 == static_cast<double>(field_at(f, kRefCurve[2])) * kRefCurve[2].lsb,
+                 what);
+      FUZZ_CHECK(m.age_periods == (f.data[2] & 0x3FU) && m.keepalive == flag_of(f) && ctr == counter_of(f), what);
+      CanFrame g;
+      FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "an accepted curve does not encode again: " + what);
+      FUZZ_CHECK(same_frame(f, g), "re-encoding an accepted curve changes it: " + what + " -> " + describe(g));
     }
   }
 

@@ -119,12 +119,14 @@ class Input {
 
 /// Every ID this protocol defines.
 /// (The classic IDs the first seeds were written against first, so that their indices keep their meaning.)
-inline constexpr std::array<std::uint32_t, 15> kProtocolIds{
+inline constexpr std::array<std::uint32_t, 20> kProtocolIds{
     hal::can::kActuatorBaseId,     hal::can::kActuatorBaseId + 1,  hal::can::kActuatorBaseId + 2,
     hal::can::kActuatorBaseId + 3, hal::can::kActuatorBaseId + 4,  hal::can::kSensorAttitudeId,
     hal::can::kSensorRatesId,      hal::can::kSensorPsiVelocityId, hal::can::kFirmwareStatusId,
     hal::can::kFeedbackBaseId,     hal::can::kFeedbackBaseId + 1,  hal::can::kFeedbackBaseId + 2,
-    hal::can::kFeedbackBaseId + 3, hal::can::kFeedbackBaseId + 4,  hal::can::kSensorSampleFdId};
+    hal::can::kFeedbackBaseId + 3, hal::can::kFeedbackBaseId + 4,  hal::can::kSensorSampleFdId,
+    hal::can::kCurveBaseId,        hal::can::kCurveBaseId + 1,     hal::can::kCurveBaseId + 2,
+    hal::can::kCurveBaseId + 3,    hal::can::kCurveBaseId + 4};
 
 /// A frame from the input: an ID (a protocol ID, a neighbour of one, or any 11/29-bit value), flags (mostly a
 /// classic base data frame), a length (mostly a protocol or classic length, sometimes any byte, CAN FD or not,

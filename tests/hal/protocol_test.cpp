@@ -241,8 +241,8 @@ TEST(Dbc, AgreesWithTheCodec) {
       frames[current].second[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "-", std::stod(m[5])};
     }
   }
-  ASSERT_EQ(frames.size(), 16u) << "five commands, five feedback reports, three sensor frames, the FD sensor frame, "
-                                   "the sample's authenticator, the status";
+  ASSERT_EQ(frames.size(), 21u) << "five commands, five command curves, five feedback reports, three sensor frames, "
+                                   "the FD sensor frame, the sample's authenticator, the status";
   // SENS_AUTH (secured.hpp): 16 bits of freshness then 48 bits of MAC, both big-endian (Motorola @0, start
   // bit = the most significant bit: byte 0 bit 7, byte 2 bit 7).
   EXPECT_EQ(frames.at(kSensorAuthId).first, kSensorAuthLen);
@@ -294,6 +294,15 @@ TEST(Dbc, AgreesWithTheCodec) {
     }
     EXPECT_EQ(start, 8 * len) << "frame " << id << " is full";
   };
+  for (std::uint32_t i = 0; i < kActuatorCount; ++i) {
+    check(kCurveBaseId + i,
+          {{"Age", 16, kCurveAgeBits, 1.0},
+           {"Deflection", 22, kCurveDeflectionBits, kDeflectionLsbRad},
+           {"Slope", 41, kCurveSlopeBits, kCurveSlopeLsbRadS},
+           {"Curvature", 53, kCurveCurvatureBits, kCurveCurvatureLsbRadS2}},
+          kCurveLen);
+    EXPECT_EQ(frames.at(kCurveBaseId + i).second.at("Keepalive").start, 12);
+  }
   check(kSensorAttitudeId, {{"Phi", 16, kAttitudeBits, kAttitudeLsbRad},
                             {"Theta", 36, kAttitudeBits, kAttitudeLsbRad},
                             {"SampleSeq", 56, kSampleSeqBits, 1.0}});
@@ -338,8 +347,8 @@ TEST(Dbc, AgreesWithTheCodec) {
     EXPECT_NEAR(std::stod((*it)[4]), -max, 1e-9) << (*it)[1];
     ++ranged;
   }
-  EXPECT_EQ(ranged, 5 + 5 + 8 + 8)
-      << "five commanded and five measured deflections, eight sensor values in classic frames and eight in FD";
+  EXPECT_EQ(ranged, 5 + 3 * 5 + 5 + 8 + 8) << "five commanded deflections, five curves of three values, five measured "
+                                              "deflections, eight sensor values in classic frames and eight in FD";
   EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
   for (const auto& [id, fr] : frames) {
     if (id == kSensorAuthId) continue;  // freshness and MAC, no E2E header

@@ -7,13 +7,14 @@ summary.json: the log is checked by the numbers of a different program, not by t
     /usr/bin/python3 tests/scripts/candump_decode_test.py SVSIM SOURCE_DIR
 
 1. pitch-sine, flyable, servo, ideal sensors, 1 s: every sensor frame carries the state of its step (the
-   trace's phi, theta, psi, p, q, r, v, w are the plant's at t_k) to half an LSB of its signal; every command
+   trace's phi, theta, psi, p, q, r are the plant's at t_k; it has no v, w) to half an LSB of its signal; every command
    frame carries the deflection the actuator node then holds (the trace's delta_*) to half an LSB (5e-6
    rad); frames without the keepalive flag come at event steps only; the counts of command, keepalive and
    status frames are the summary's; every CRC and alive counter checks.
 2. The same under the mems sensor with the 10 ms minimum interval, 3 s (keepalives appear): the command
    frames as in 1.
-3. Bad input: a log that does not exist and `--candump` without `--codec` exit 2.
+3. Bad input: a log that does not exist, an unwritable --out and `--candump` without `--codec` exit 2; a log
+   without frames, and a frame on a described ID in another length, exit 1.
 """
 import collections
 import csv
@@ -99,7 +100,7 @@ with tempfile.TemporaryDirectory() as work:
     # 1. Ideal sensors: the sensor frames against the state.
     trace, summary, frames = run_and_decode(work, "ideal", ["--duration", "1"])
     check_commands("ideal", trace, summary, frames)
-    half = {"Phi": 5e-6, "Theta": 5e-6, "Psi": 5e-6, "P": 5e-4, "Q": 5e-4, "R": 5e-4, "V": 5e-3, "W": 5e-3}
+    half = {"Phi": 5e-6, "Theta": 5e-6, "Psi": 5e-6, "P": 5e-4, "Q": 5e-4, "R": 5e-4}
     column = {"Phi": "phi", "Theta": "theta", "Psi": "psi", "P": "p", "Q": "q", "R": "r"}
     n_sensor = collections.Counter()
     n_status = 0
@@ -128,6 +129,25 @@ with tempfile.TemporaryDirectory() as work:
     # 3. Bad input.
     p = subprocess.run(["/usr/bin/python3", decoder, os.path.join(work, "none.log")], capture_output=True, text=True)
     check(p.returncode == 2 and "none.log" in p.stderr, "a missing log: exit %d, %r" % (p.returncode, p.stderr))
+    good = os.path.join(work, "ideal", "candump.log")
+    p = subprocess.run(["/usr/bin/python3", decoder, good, "--out", os.path.join(work, "no", "such", "x.csv")],
+                       capture_output=True, text=True)
+    check(p.returncode == 2 and "--out" in p.stderr, "an unwritable --out: exit %d, %r" % (p.returncode, p.stderr))
+    empty = os.path.join(work, "empty.log")
+    open(empty, "w").close()
+    p = subprocess.run(["/usr/bin/python3", decoder, empty, "--out", os.path.join(work, "e.csv")], capture_output=True,
+                       text=True)
+    check(p.returncode == 1 and "no frame" in p.stderr, "an empty log: exit %d, %r" % (p.returncode, p.stderr))
+    with open(good) as f:
+        first = f.readline()
+    cut = os.path.join(work, "cut.log")
+    with open(cut, "w") as f:  # the first frame with its last byte cut off, then the rest as it was
+        f.write(first.rstrip()[:-2] + "\n")
+        f.write(open(good).read().split("\n", 1)[1])
+    p = subprocess.run(["/usr/bin/python3", decoder, cut, "--out", os.path.join(work, "c.csv")], capture_output=True,
+                       text=True)
+    check(p.returncode == 1 and "another length or format 1" in p.stderr,
+          "a frame one byte short: exit %d, %r" % (p.returncode, p.stderr))
     p = subprocess.run([svsim, "run", "--candump", "--out-dir", os.path.join(work, "x"), "--duration", "0.01"],
                        capture_output=True, text=True)
     check(p.returncode == 2 and "--candump" in p.stderr and not os.path.exists(os.path.join(work, "x")),

@@ -83,7 +83,10 @@ TEST(Config, OneElementOfAListKeyIsAddressedByItsIndex) {
   EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[3]", "1"); }),
             "key 'controller.p[3]': index 3 is out of range: 'controller.p' has 3 elements (0 to 2)");
   EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[-1]", "1"); }),
-            "key 'controller.p[-1]': an element is addressed as KEY[i], i a whole number from 0");
+            "key 'controller.p[-1]': an element is addressed as KEY[i], i a whole number from 0 without leading zeros");
+  EXPECT_NE(error_of([&] { apply_setting(c, "controller.p[01]", "1"); }).find("without leading zeros"),
+            std::string::npos)
+      << "one spelling per element, so that a campaign sees two keys for one element as the same";
   EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[1]", "1,2"); }),
             "key 'controller.p[1]': an element takes one value");
   EXPECT_EQ(error_of([&] { apply_setting(c, "controller.p[0]", "-1"); }), "key 'controller.p[0]': must be > 0, got -1");

@@ -143,8 +143,8 @@ TEST_P(FlyableScenario, UnderTheMemsSensorTheTriggerSavesTheBusAndKeepsItsMinimu
 
 TEST_P(FlyableScenario, UnderThePredictedHoldTheActuatorsFollowTheForecastAndTheTriggerFiresLess) {
   // docs/sensing.md Table H: the actuators follow the curve the firmware's own closed loop predicts between
-  // events (in-process, svsim run without --codec). Measured under mems with the 10 ms minimum: 1.9-4.9 % of
-  // the steps against 4.9-7.1 % under the zero-order hold, per scenario 0.41-0.68 times as many events; the
+  // events (in-process, svsim run without --codec). Measured under mems with the 10 ms minimum: 2.0-4.8 % of
+  // the steps against 4.9-7.1 % under the zero-order hold, per scenario 0.41-0.67 times as many events; the
   // bound asks for 0.8. Inside travel and slew, the minimum interval kept, RMS as under the zero-order hold.
   const Scenario& sc = find_scenario(GetParam());
   const Settings zero{{"sensor.preset", "mems"}, {"trigger.min_interval_s", "0.01"}};

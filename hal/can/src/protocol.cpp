@@ -188,6 +188,53 @@ Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noex
   return Status::ok;
 }
 
+namespace {
+constexpr unsigned kCurveAgeStart = 16;
+constexpr Field kCurveFields[3] = {
+    {kCurveAgeStart + kCurveAgeBits, kCurveDeflectionBits, kDeflectionLsbRad},
+    {kCurveAgeStart + kCurveAgeBits + kCurveDeflectionBits, kCurveSlopeBits, kCurveSlopeLsbRadS},
+    {64 - kCurveCurvatureBits, kCurveCurvatureBits, kCurveCurvatureLsbRadS2}};
+static_assert(kCurveFields[1].start + kCurveSlopeBits == kCurveFields[2].start, "ACT_CRV back to back");
+}  // namespace
+
+Status encode(const ActuatorCurve& m, std::uint8_t counter, CanFrame& out) noexcept {
+  const double v[3] = {m.deflection_rad, m.slope_rad_s, m.curvature_rad_s2};
+  if (m.index >= kActuatorCount || m.age_periods > kCurveMaxAge) return Status::invalid_argument;
+  std::int32_t raw[3];
+  for (std::size_t i = 0; i < 3; ++i) {
+    bool sat = false;
+    if (!to_field(v[i], kCurveFields[i], raw[i], sat)) return Status::invalid_argument;
+    if (sat) return Status::out_of_range;  // a curve is never saturated: refused
+  }
+  begin(out, kCurveBaseId + m.index, kCurveLen);
+  put_field(out, kCurveAgeStart, kCurveAgeBits, m.age_periods);
+  for (std::size_t i = 0; i < 3; ++i) {
+    put_field(out, kCurveFields[i].start, kCurveFields[i].width,
+              static_cast<std::uint32_t>(raw[i]) & ((1U << kCurveFields[i].width) - 1U));
+  }
+  seal(out, counter, m.keepalive ? kFlagKeepalive : 0);
+  return Status::ok;
+}
+
+Status decode(const CanFrame& f, ActuatorCurve& m, std::uint8_t& counter) noexcept {
+  const Status s = verify(f, is_curve_id(f.id) ? f.id : kCurveBaseId, kCurveLen, kFlagKeepalive);
+  if (s != Status::ok) return s;
+  double v[3];
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::int32_t raw = get_signed(f, kCurveFields[i]);
+    if (raw == -raw_max(kCurveFields[i].width) - 1) return Status::value_not_available;
+    v[i] = static_cast<double>(raw) * kCurveFields[i].lsb;
+  }
+  m.index = static_cast<std::uint8_t>(f.id - kCurveBaseId);
+  m.deflection_rad = v[0];
+  m.slope_rad_s = v[1];
+  m.curvature_rad_s2 = v[2];
+  m.age_periods = static_cast<std::uint8_t>(get_field(f, kCurveAgeStart, kCurveAgeBits));
+  m.keepalive = (flags_of(f) & kFlagKeepalive) != 0;
+  counter = counter_of(f);
+  return Status::ok;
+}
+
 Status encode(const ActuatorFeedback& m, std::uint8_t counter, CanFrame& out) noexcept {
   if (m.index >= kActuatorCount) return Status::invalid_argument;
   std::int32_t raw = 0;

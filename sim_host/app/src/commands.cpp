@@ -461,6 +461,7 @@ int cmd_sweep(SweepCommand& sw, const ModelOptions& m) {
   base.config = build_config(m, &base.scenario, run_flags(rc));
   base.options.duration_s = run_length(rc, base.scenario, base.config);
   base.options.codec = sw.codec;
+  if (sw.codec) check_bus_carries(base.config);  // before the campaign file: every run would be refused
   if (sw.scalar == "float") base.options.scalar = Scalar::single;
   else if (sw.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + sw.scalar + "'");
   // Every grid value must parse for its key before the first row is written (a drawn value outside a key's

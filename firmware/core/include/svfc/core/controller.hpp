@@ -131,7 +131,9 @@ template <typename T> class Controller {
         first_hold_(cfg) {
     if constexpr (!kConstrainedFlash) {
       ph_.active = cfg.command_hold == CommandHold::predicted;
-      ph_.span_periods = static_cast<std::uint32_t>(std::max(1.0, std::round(cfg.hold_span_s / cfg.dt_s)));
+      // (a refused configuration never steps; the guard keeps the cast defined for any input)
+      const double periods = cfg.dt_s > 0.0 ? std::round(cfg.hold_span_s / cfg.dt_s) : 1.0;
+      ph_.span_periods = static_cast<std::uint32_t>(std::clamp(std::isfinite(periods) ? periods : 1.0, 1.0, 1e6));
       cs_.speed = T(cfg.vehicle.speed_m_s);
       cs_.mass_kg = T(cfg.vehicle.mass_kg);
       cs_.gravity_m_s2 = T(cfg.vehicle.gravity_m_s2);
@@ -484,10 +486,12 @@ template <typename T> class Controller {
       for (std::uint32_t k = 0; k < ph_.span_periods; ++k) {
         r.x1d_rad += dt_ * r.x1d_dot_rad_s + (dt_ * dt_ / T(2)) * r.x1d_ddot_rad_s2;
         r.x1d_dot_rad_s += dt_ * r.x1d_ddot_rad_s2;
-        copy.observer_.extrapolate(dt_);
         const StepResult<T>& s = copy.coast(r, 1);
         if (s.status != Status::ok) break;
         fit.add(s.u_rad);
+        // z2 is the estimate for the period just flown (the observer stepped to t_k+1 with this step); the
+        // next period's is one rate further.
+        copy.observer_.extrapolate(dt_);
       }
       ph_.curve = fit.finish();
       // Within slew by construction: the curve's rate b + 2 c s is linear in s, so |b| and |b + 2 c span| within

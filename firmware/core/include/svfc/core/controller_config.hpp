@@ -231,7 +231,8 @@ struct ControllerConfig {
     if (!(nonneg(c.sensing.trigger_sigmas) && c.sensing.trigger_sigmas <= 100.0)) return fail("sensing.trigger_sigmas");
     if (!(std::isfinite(c.slope_filter_s) && c.slope_filter_s >= 0.0)) return fail("trigger.slope_filter_s");
     if (c.command_hold != CommandHold::zero && c.trigger_space == TriggerSpace::tau) return fail("trigger.hold");
-    if (!(c.hold_span_s >= c.dt_s && c.hold_span_s <= 1.0)) return fail("trigger.hold_span_s");
+    if (c.command_hold == CommandHold::predicted && !(c.hold_span_s >= c.dt_s && c.hold_span_s <= 1.0))
+      return fail("trigger.hold_span_s");
     if (!(c.residual_fraction >= 0.0 && c.residual_fraction <= 1.0)) return fail("trigger.residual_fraction");
   }
   if (!(std::isfinite(c.lag_target_s) && c.lag_target_s >= 0.0)) return fail("controller.lag_target_s");

@@ -109,7 +109,7 @@ template <typename C> class Registry {
   }
 
   /// KEY or KEY[i] split into the key and the element's index (none: index 0 and base == name). An index is
-  /// a decimal whole number of at most 3 digits.
+  /// a decimal whole number of at most 3 digits without leading zeros (one spelling per element).
   [[nodiscard]] static std::optional<Error> element_of(const std::string& name, std::string& base, std::size_t& index,
                                                        const std::string& unknown) {
     base = name;
@@ -121,8 +121,8 @@ template <typename C> class Registry {
     }
     const std::string digits = name.substr(open + 1, name.size() - open - 2);
     if (name.back() != ']' || digits.empty() || digits.size() > 3 ||
-        digits.find_first_not_of("0123456789") != std::string::npos) {
-      return Error{name, "an element is addressed as KEY[i], i a whole number from 0", {}};
+        digits.find_first_not_of("0123456789") != std::string::npos || (digits.size() > 1 && digits[0] == '0')) {
+      return Error{name, "an element is addressed as KEY[i], i a whole number from 0 without leading zeros", {}};
     }
     base = name.substr(0, open);
     index = static_cast<std::size_t>(std::stoul(digits));

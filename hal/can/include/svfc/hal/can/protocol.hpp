@@ -9,6 +9,11 @@
 // | ID          | frame              | len | signals (bit start|width, two's complement unless noted)      |
 // | 0x0A0       | ACT_CMD_CAV        | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad              |
 // | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 4   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)           |
+// | 0x0A8       | ACT_CRV_CAV        | 8   | the predicted hold's command curve (trigger.hold = predicted):   |
+// | 0x0A9-0x0AC | ACT_CRV_FIN1..4    |     | age 16|6 unsigned (periods since the curve began, 0..63),         |
+// |             |                    |     | deflection_rad 22|19 (u0, LSB 1e-5 rad, +-2.62143 rad),           |
+// |             |                    |     | slope 41|12 (b, LSB 1e-2 rad/s, +-20.47 rad/s),                   |
+// |             |                    |     | curvature 53|11 (c, LSB 0.25 rad/s^2, +-255.75 rad/s^2)           |
 // | 0x0B0       | ACT_FB_CAV         | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad (measured)   |
 // | 0x0B1-0x0B4 | ACT_FB_FIN1..4     | 5   | deflection_rad (the fin's measured deflection)                  |
 // | 0x110       | SENS_ATTITUDE      | 8   | phi 16|20, theta 36|20, LSB 1e-5 rad, +-5.24287 rad;            |
@@ -26,6 +31,13 @@
 // event). Sensor flag bit 4: a value was saturated at the range limit. Actuator feedback (ACT_FB, sent by
 // each actuator node at its own rate, optional) flag bit 4: the actuator is at its travel stop; bit 5: the
 // node has gone to neutral after its command timeout (it holds no command from the firmware).
+// ACT_CRV carries what the actuator follows until its next frame under the predicted hold (docs/model.md
+// 4.12): u(t) = u0 + b s + c s^2 within travel, s = min((age + periods since the frame arrived) dt, span),
+// with dt and the span (trigger.hold_span_s, at most 63 periods) configured on both sides; a keepalive or a
+// frame retried after a missed deadline repeats the same curve with its age, so it lands where the first
+// would have been. Under that hold every frame to an actuator is an ACT_CRV (its alive counter runs on the
+// ACT_CRV ID); its deflection field is 19 bits because the curve needs the room (a travel beyond 2.62 rad is
+// refused with that hold).
 // The feedback IDs sit between the commands and the sensors: a command always wins arbitration, and a
 // deflection sampled with a sensor sample leaves before it, so a receiver has it when the sample completes.
 // Why this packing (docs/traffic.md): the attitude LSB feeds the trigger through S = e2 + P e1 (chi2 P =
@@ -50,6 +62,7 @@ namespace svfc::hal::can {
 
 inline constexpr std::uint32_t kActuatorBaseId = 0x0A0;
 inline constexpr std::uint32_t kActuatorCount = 5;
+inline constexpr std::uint32_t kCurveBaseId = 0x0A8;
 inline constexpr std::uint32_t kFeedbackBaseId = 0x0B0;
 inline constexpr std::uint32_t kSensorAttitudeId = 0x110;
 inline constexpr std::uint32_t kSensorRatesId = 0x111;
@@ -58,6 +71,7 @@ inline constexpr std::uint32_t kSensorSampleFdId = 0x113;
 inline constexpr std::uint32_t kFirmwareStatusId = 0x1F0;
 
 inline constexpr std::uint8_t kActuatorLen = 5;
+inline constexpr std::uint8_t kCurveLen = 8;
 inline constexpr std::uint8_t kSensorLen = 8;
 inline constexpr std::uint8_t kSensorSampleFdLen = 20;
 inline constexpr std::uint8_t kStatusLen = 8;
@@ -72,6 +86,10 @@ inline constexpr unsigned kAttitudeBits = 20;
 inline constexpr unsigned kRateBits = 16;
 inline constexpr unsigned kVelocityBits = 14;
 inline constexpr unsigned kSampleSeqBits = 8;
+/// ACT_CRV's fields (from bit 16, back to back: 6 + 19 + 12 + 11 = 48).
+inline constexpr unsigned kCurveAgeBits = 6, kCurveDeflectionBits = 19, kCurveSlopeBits = 12, kCurveCurvatureBits = 11;
+inline constexpr double kCurveSlopeLsbRadS = 1e-2, kCurveCurvatureLsbRadS2 = 0.25;
+inline constexpr std::uint8_t kCurveMaxAge = (1U << kCurveAgeBits) - 1U;
 /// The raw value "not available" of a 16-bit field (every signed field: -2^(width-1)).
 inline constexpr std::int16_t kRawNotAvailable = -32768;
 /// The largest raw value of a signed field of `width` bits (the smallest is its negative).
@@ -85,13 +103,21 @@ inline constexpr std::uint8_t kFlagSaturated = 0x1;  ///< Sensor frames.
 inline constexpr std::uint8_t kFlagAtTravel = 0x1;   ///< Actuator feedback: at the travel stop.
 inline constexpr std::uint8_t kFlagTimedOut = 0x2;   ///< Actuator feedback: gone to neutral on its timeout.
 
-static_assert(kActuatorBaseId + kActuatorCount - 1 < kFeedbackBaseId, "commands must win arbitration");
+static_assert(kActuatorBaseId + kActuatorCount - 1 < kCurveBaseId &&
+                  kCurveBaseId + kActuatorCount - 1 < kFeedbackBaseId,
+              "commands and curves must win arbitration");
+static_assert(16 + kCurveAgeBits + kCurveDeflectionBits + kCurveSlopeBits + kCurveCurvatureBits == 8U * kCurveLen,
+              "ACT_CRV full");
 static_assert(kFeedbackBaseId + kActuatorCount - 1 < kSensorAttitudeId, "feedback leaves before a sample");
 static_assert(kSensorSampleFdId > kSensorPsiVelocityId && kSensorSampleFdId < kFirmwareStatusId, "sample IDs together");
 static_assert(kFirmwareStatusId <= kMaxStandardId, "11-bit IDs");
 
 [[nodiscard]] constexpr bool is_actuator_id(std::uint32_t id) noexcept {
   return id >= kActuatorBaseId && id < kActuatorBaseId + kActuatorCount;
+}
+
+[[nodiscard]] constexpr bool is_curve_id(std::uint32_t id) noexcept {
+  return id >= kCurveBaseId && id < kCurveBaseId + kActuatorCount;
 }
 
 [[nodiscard]] constexpr bool is_feedback_id(std::uint32_t id) noexcept {
@@ -101,6 +127,16 @@ static_assert(kFirmwareStatusId <= kMaxStandardId, "11-bit IDs");
 struct ActuatorCommand {
   std::uint8_t index = 0;  ///< 0 cavitator, 1..4 fins.
   double deflection_rad = 0.0;
+  bool keepalive = false;
+};
+
+/// ACT_CRV_*: the predicted hold's curve u0 + b s + c s^2 (see the header), the values as the frame carries them.
+struct ActuatorCurve {
+  std::uint8_t index = 0;         ///< 0 cavitator, 1..4 fins.
+  double deflection_rad = 0.0;    ///< u0
+  double slope_rad_s = 0.0;       ///< b
+  double curvature_rad_s2 = 0.0;  ///< c
+  std::uint8_t age_periods = 0;   ///< Periods since the curve began (a keepalive's or a retry's), <= 63.
   bool keepalive = false;
 };
 
@@ -172,6 +208,10 @@ inline constexpr std::uint8_t kNoFailedActuator = 0, kSeveralFailedActuators = 7
 // Encoders: fill `out` completely (ID, len, CRC, counter). Cost O(len). On failure nothing is written.
 /// invalid_argument when index > 4 or the value is not finite; out_of_range outside +-83.88607 rad (24 bits).
 [[nodiscard]] Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept;
+/// invalid_argument when index > 4, a value is not finite or the age is above 63; out_of_range when u0, b or c is
+/// outside its field (+-2.62143 rad, +-20.47 rad/s, +-255.75 rad/s^2): a curve never saturates, the caller
+/// bounds it first. Values round to the nearest LSB.
+[[nodiscard]] Status encode(const ActuatorCurve& m, std::uint8_t counter, CanFrame& out) noexcept;
 /// invalid_argument when index > 4 or not finite; a deflection outside +-83.88607 rad saturates (at_travel set).
 [[nodiscard]] Status encode(const ActuatorFeedback& m, std::uint8_t counter, CanFrame& out) noexcept;
 /// Sensor values outside their range are saturated and flagged; non-finite values are invalid_argument.
@@ -190,6 +230,7 @@ inline constexpr std::uint8_t kNoFailedActuator = 0, kSeveralFailedActuators = 7
 // value_not_available (raw 0x8000), out_of_range (FC_STATUS: a status byte that is no svfc::Status).
 // The alive counter is the receiver's to check (SequenceCheck). O(len).
 [[nodiscard]] Status decode(const CanFrame& f, ActuatorCommand& m, std::uint8_t& counter) noexcept;
+[[nodiscard]] Status decode(const CanFrame& f, ActuatorCurve& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, ActuatorFeedback& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorAttitude& m, std::uint8_t& counter) noexcept;
 [[nodiscard]] Status decode(const CanFrame& f, SensorRates& m, std::uint8_t& counter) noexcept;
