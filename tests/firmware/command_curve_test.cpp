@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include <Eigen/QR>
@@ -86,6 +87,45 @@ TEST(CommandCurve, StaysWithinTravelAndHoldsItsEndAfterTheSpan) {
   c.span_s = 1.0;
   c.at(0.2, travel(), u);
   EXPECT_DOUBLE_EQ(u(4), 0.436);
+}
+
+TEST(QuantiseCurve, TheCurveThroughItsGridPointsKeepsTheSlewLimit) {
+  // On the grid already (T = 40 ms, b = 1 rad/s, c = 10 rad/s^2: mid = 0.02 + 0.004 = 0.024 rad, end = 0.04 +
+  // 0.016 = 0.056 rad, whole multiples of 1e-4): the same curve comes back.
+  CommandCurve<double> in;
+  in.span_s = 0.04;
+  in.slope_rad_s.setConstant(1.0);
+  in.curvature_rad_s2.setConstant(10.0);
+  const Vec5<double> slew = Vec5<double>::Constant(10.5e-3);  // 10.5 rad/s at 1 ms
+  Vec5<double> mid, end;
+  CommandCurve<double> q = quantise_curve(in, 1e-4, 0.2047, 0.4095, slew, 1e-3, mid, end);
+  EXPECT_NEAR(mid(0), 0.024, 1e-15);
+  EXPECT_NEAR(end(0), 0.056, 1e-15);
+  EXPECT_NEAR(q.slope_rad_s(0), 1.0, 1e-12);
+  EXPECT_NEAR(q.curvature_rad_s2(0), 10.0, 1e-9);
+  // Random curves inside the slew region (|b| and |b + 2 c T| <= 10.5 rad/s): the points are on the grid,
+  // within one LSB and a half of the exact ones (the nine neighbours), within the fields, and the curve through
+  // them keeps both ends of its rate within the slew rate.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> rate(-10.5, 10.5);
+  for (int n = 0; n < 20000; ++n) {
+    const double b = rate(rng), b_end = rate(rng);
+    in.slope_rad_s.setConstant(b);
+    in.curvature_rad_s2.setConstant((b_end - b) / (2.0 * in.span_s));
+    q = quantise_curve(in, 1e-4, 0.2047, 0.4095, slew, 1e-3, mid, end);
+    const double m = b * 0.02 + in.curvature_rad_s2(0) * 0.0004, e = b * 0.04 + in.curvature_rad_s2(0) * 0.0016;
+    ASSERT_NEAR(mid(0) / 1e-4, std::nearbyint(mid(0) / 1e-4), 1e-6) << n;
+    ASSERT_NEAR(end(0) / 1e-4, std::nearbyint(end(0) / 1e-4), 1e-6) << n;
+    ASSERT_LE(std::abs(mid(0)), 0.2047 + 1e-15);
+    ASSERT_LE(std::abs(end(0)), 0.4095 + 1e-15);
+    if (std::abs(m) < 0.2046 && std::abs(e) < 0.4094) {
+      ASSERT_LE(std::abs(mid(0) - m), 1.5e-4 + 1e-12) << n;
+      ASSERT_LE(std::abs(end(0) - e), 1.5e-4 + 1e-12) << n;
+    }
+    const double b_q = q.slope_rad_s(0), end_rate = b_q + 2.0 * q.curvature_rad_s2(0) * in.span_s;
+    ASSERT_LE(std::abs(b_q), 10.5 * (1 + 1e-9)) << n;
+    ASSERT_LE(std::abs(end_rate), 10.5 * (1 + 1e-9)) << n;
+  }
 }
 
 /// A controller of the flyable kind: boundary-layer law at P = chi2 = 30/40/40, constrained allocation, the

@@ -633,5 +633,60 @@ TEST(ControlNodeModes, ModeNamesAreTheOnesTheReportsPrint) {
   EXPECT_STREQ(to_string(static_cast<Mode>(7)), "unknown");
 }
 
+namespace curves {
+
+// The predicted hold over the bus (docs/model.md 5.2 "Curves"): an event sends all five actuators an ACT_CRV
+// (0x0A8 + i) with age 0; with no event after it (thresholds of 1e9) each keepalive, every keepalive_steps = 10,
+// repeats that actuator's curve (the same u0 and points) with its age, 10 and then 20 periods, and the next
+// alive counter; no ACT_CMD goes out.
+TEST(ControlNodeCurves, AnEventSendsCurvesAndKeepalivesRepeatThemWithTheirAge) {
+  Rig rig;
+  NodeConfig nc;
+  nc.keepalive_steps = 10;
+  nc.status_steps = 0;
+  core::ControllerConfig cfg{};
+  cfg.allocation = core::AllocationMode::constrained;
+  cfg.trigger_space = core::TriggerSpace::effect;
+  cfg.g_effect = {1e9, 1e9, 1e9, 1e9};
+  cfg.limits.travel_rad = {0.349, 0.436, 0.436, 0.436, 0.436};
+  cfg.limits.slew_rad_s = {10.5, 10.5, 10.5, 10.5, 10.5};
+  cfg.command_hold = core::CommandHold::predicted;
+  cfg.hold_span_s = 0.02;
+  ControlNode<double> node(cfg, nc, *rig.fw);
+  ASSERT_EQ(node.config_status(), Status::ok);
+  std::array<can::ActuatorCurve, 5> first{};
+  for (std::uint64_t k = 0; k <= 20; ++k) {
+    const StepOutcome out = step_with_sample(node, rig, k);
+    ASSERT_EQ(out.status, Status::ok) << k;
+    const std::vector<hal::CanFrame> sent = rig.drain();
+    if (k != 0 && k != 10 && k != 20) {
+      EXPECT_TRUE(sent.empty()) << k;
+      continue;
+    }
+    ASSERT_EQ(sent.size(), 5U) << k;
+    for (const hal::CanFrame& f : sent) {
+      ASSERT_TRUE(can::is_curve_id(f.id)) << std::hex << f.id;
+      can::ActuatorCurve cv;
+      std::uint8_t ctr = 0;
+      ASSERT_EQ(can::decode(f, cv, ctr), Status::ok);
+      EXPECT_EQ(ctr, k / 10) << "one alive-counter sequence per actuator";
+      EXPECT_EQ(cv.age_periods, k) << "the curve began at k = 0";
+      EXPECT_EQ(cv.keepalive, k != 0);
+      if (k == 0) {
+        first[cv.index] = cv;
+      } else {
+        EXPECT_EQ(cv.deflection_rad, first[cv.index].deflection_rad) << k;
+        EXPECT_EQ(cv.delta_mid_rad, first[cv.index].delta_mid_rad) << k;
+        EXPECT_EQ(cv.delta_end_rad, first[cv.index].delta_end_rad) << k;
+      }
+    }
+  }
+  double moved = 0.0;
+  for (const can::ActuatorCurve& cv : first) moved = std::max(moved, std::abs(cv.delta_end_rad));
+  EXPECT_GT(moved, 0.0) << "the case's curve moves: the points are compared, not zeros";
+}
+
+}  // namespace curves
+
 }  // namespace
 }  // namespace svfc::app

@@ -88,9 +88,9 @@ constexpr RefField kRefPsiVelocity[3] = {{16, 20, 1e-5}, {36, 14, 1e-2}, {50, 14
 /// SENS_SAMPLE_FD (CAN FD, 20 bytes): phi theta psi p q r v w back to back from bit 16; sequence at bit 152.
 constexpr RefField kRefSampleFd[8] = {{16, 20, 1e-5}, {36, 20, 1e-5},  {56, 20, 1e-5},  {76, 16, 1e-3},
                                       {92, 16, 1e-3}, {108, 16, 1e-3}, {124, 14, 1e-2}, {138, 14, 1e-2}};
-/// ACT_CRV (0x0A8-0x0AC, 8 bytes): age 16|6 unsigned, then u0 22|19 (1e-5 rad), b 41|12 (1e-2 rad/s), c 53|11
-/// (0.25 rad/s^2).
-constexpr RefField kRefCurve[3] = {{22, 19, 1e-5}, {41, 12, 1e-2}, {53, 11, 0.25}};
+/// ACT_CRV (0x0A8-0x0AC, 8 bytes): age 16|6 unsigned, then u0 22|17 (1e-5 rad), delta_mid 39|12 and delta_end
+/// 51|13 (1e-4 rad).
+constexpr RefField kRefCurve[3] = {{22, 17, 1e-5}, {39, 12, 1e-4}, {51, 13, 1e-4}};
 constexpr std::uint32_t kRefSampleFdId = 0x113;
 constexpr std::uint8_t kRefSampleFdLen = 20;
 
@@ -180,8 +180,8 @@ void decode_all(const CanFrame& f) {
       ++accepted;
       FUZZ_CHECK(m.index == f.id - 0x0A8U, what);
       FUZZ_CHECK(m.deflection_rad == static_cast<double>(field_at(f, kRefCurve[0])) * kRefCurve[0].lsb &&
-                     m.slope_rad_s == static_cast<double>(field_at(f, kRefCurve[1])) * kRefCurve[1].lsb &&
-                     m.curvature_rad_s2 == static_cast<double>(field_at(f, kRefCurve[2])) * kRefCurve[2].lsb,
+                     m.delta_mid_rad == static_cast<double>(field_at(f, kRefCurve[1])) * kRefCurve[1].lsb &&
+                     m.delta_end_rad == static_cast<double>(field_at(f, kRefCurve[2])) * kRefCurve[2].lsb,
                  what);
       FUZZ_CHECK(m.age_periods == (f.data[2] & 0x3FU) && m.keepalive == flag_of(f) && ctr == counter_of(f), what);
       CanFrame g;

@@ -182,7 +182,7 @@ struct Model {
     }
     if (i < 0) {
       // The node's own IDs: no controller receives its own frames, so another transmitter sent this one.
-      if (!f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId)) {
+      if (!f.extended && (can::is_command_id(f.id) || f.id == can::kFirmwareStatusId)) {
         reject(Status::spoofed);
         intrusion = true;
         return false;
@@ -458,10 +458,22 @@ template <typename T> class Run {
       const CanFrame& f = rx[j];
       const CanFrame& s = node_.sent_frames()[j];
       FUZZ_CHECK(s.id == f.id && s.len == f.len && s.data == f.data, at + ": sent_frames() is not what was sent");
-      if (can::is_actuator_id(f.id)) {
+      if (can::is_command_id(f.id)) {
+        // ACT_CMD, or (the predicted hold) ACT_CRV, whose start u0 is the command of this step.
         can::ActuatorCommand cmd;
         std::uint8_t c = 0;
-        const Status ds = can::decode(f, cmd, c);
+        Status ds = Status::ok;
+        if (can::is_curve_id(f.id)) {
+          can::ActuatorCurve cv;
+          ds = can::decode(f, cv, c);
+          FUZZ_CHECK(fc_.controller.command_hold == svfc::core::CommandHold::predicted,
+                     at + ": an ACT_CRV frame without the predicted hold");
+          cmd = can::ActuatorCommand{cv.index, cv.deflection_rad, cv.keepalive};
+        } else {
+          ds = can::decode(f, cmd, c);
+          FUZZ_CHECK(fc_.controller.command_hold != svfc::core::CommandHold::predicted,
+                     at + ": an ACT_CMD frame under the predicted hold");
+        }
         FUZZ_CHECK(ds == Status::ok, at + ": a command frame fails the codec's decode: " + svfc::to_string(ds));
         const double travel = fc_.controller.limits.travel_rad[cmd.index];
         FUZZ_CHECK(std::abs(cmd.deflection_rad) <= travel + 0.5 * can::kDeflectionLsbRad + 1e-12,

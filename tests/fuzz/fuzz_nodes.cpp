@@ -14,6 +14,7 @@
 //   SensorNode::frames     three frames that decode with one alive counter (+1 per sample) and the sample
 //     sequence number (+1 per sample), holding the state's quantised values (angles wrapped to (-pi, pi],
 //     everything saturated at the frame's range and flagged), equal to last_decoded().
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -100,6 +101,19 @@ class Run {
     const std::uint8_t counter =
         (sel & 0x10U) != 0 ? in.u8() : static_cast<std::uint8_t>((next_[index % 5U]++) & 0x0FU);
     CanFrame f;
+    if ((sel & 0x08U) != 0) {  // an ACT_CRV (the predicted hold's curve) of small points and any age
+      const double mid = 1e-4 * static_cast<std::int8_t>(in.u8()), end = 1e-4 * static_cast<std::int8_t>(in.u8());
+      const double u0 = std::clamp(v, -0.65, 0.65);
+      FUZZ_CHECK(can::encode(can::ActuatorCurve{static_cast<std::uint8_t>(index % 5U), u0, mid, end,
+                                                static_cast<std::uint8_t>(in.u8() % 64U), keepalive},
+                             counter, f) == Status::ok,
+                 "curve encode");
+      if (index >= 5) {
+        f.id = can::kCurveBaseId + index;
+        f.data[0] = can::frame_crc(f);
+      }
+      return f;
+    }
     FUZZ_CHECK(can::encode(can::ActuatorCommand{static_cast<std::uint8_t>(index % 5U), v, keepalive}, counter, f) ==
                    Status::ok,
                "command encode");
@@ -137,6 +151,26 @@ class Run {
     if (!f.error && !f.extended && can::is_feedback_id(f.id)) {
       expected = ActuatorNodes::Outcome::rejected;  // the nodes' own report IDs: a spoofer's frame
       reason = Status::spoofed;
+    } else if (can::is_curve_id(f.id) && !f.error) {
+      // The protocol's curve (hal/can/protocol.hpp): the quadratic through u0, u0 + mid at T/2, u0 + end at T.
+      can::ActuatorCurve cv;
+      std::uint8_t c = 0;
+      reason = can::decode(f, cv, c);
+      if (reason == Status::ok && std::abs(cv.deflection_rad) > cfg_.accept_limit_rad[cv.index])
+        reason = Status::out_of_range;
+      if (reason == Status::ok) reason = seq_[cv.index].check(c);
+      if (reason == Status::ok) {
+        seq_[cv.index].commit(c);
+        expected = cv.keepalive ? ActuatorNodes::Outcome::keepalive : ActuatorNodes::Outcome::accepted;
+        const double span = cfg_.curve_span_s;
+        curve_[cv.index] = {true, cv.deflection_rad,
+                            span > 0.0 ? (4.0 * cv.delta_mid_rad - cv.delta_end_rad) / span : 0.0,
+                            span > 0.0 ? 2.0 * (cv.delta_end_rad - 2.0 * cv.delta_mid_rad) / (span * span) : 0.0,
+                            t_ - static_cast<double>(cv.age_periods) * cfg_.curve_period_s};
+        cmd = can::ActuatorCommand{cv.index, curve_at(cv.index), cv.keepalive};
+      } else {
+        expected = ActuatorNodes::Outcome::rejected;
+      }
     } else if (can::is_actuator_id(f.id) && !f.error) {
       std::uint8_t c = 0;
       reason = can::decode(f, cmd, c);
@@ -145,6 +179,7 @@ class Run {
       if (reason == Status::ok) reason = seq_[cmd.index].check(c);
       if (reason == Status::ok) {
         seq_[cmd.index].commit(c);
+        curve_[cmd.index].on = false;
         expected = cmd.keepalive ? ActuatorNodes::Outcome::keepalive : ActuatorNodes::Outcome::accepted;
       } else {
         expected = ActuatorNodes::Outcome::rejected;
@@ -186,7 +221,10 @@ class Run {
       if (live_[i] && t_ - last_t_[i] > cfg_.timeout_s + 1e-9) {
         live_[i] = false;
         command_(static_cast<Eigen::Index>(i)) = neutral_(static_cast<Eigen::Index>(i));
+        curve_[i].on = false;
         ++timeouts;
+      } else if (live_[i] && curve_[i].on) {
+        command_(static_cast<Eigen::Index>(i)) = curve_at(i);
       }
       any = any || !live_[i];
     }
@@ -250,6 +288,17 @@ class Run {
   can::SequenceCheck seq_[5]{};
   bool live_[5]{};
   double last_t_[5]{};
+  struct Curve {
+    bool on = false;
+    double u0 = 0.0, b = 0.0, c = 0.0, t0 = 0.0;
+  };
+  Curve curve_[5]{};
+  /// The curve's value now: s from its start, at most the span, within the accept limit.
+  double curve_at(std::size_t i) const {
+    const Curve& k = curve_[i];
+    const double s = std::clamp(t_ - k.t0, 0.0, cfg_.curve_span_s);
+    return std::clamp(k.u0 + k.b * s + k.c * s * s, -cfg_.accept_limit_rad[i], cfg_.accept_limit_rad[i]);
+  }
   std::uint8_t next_[5]{};
   double t_ = 0.0;
   svsim::SensorNode sensor_;
@@ -266,6 +315,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   cfg.accept_limit_rad.fill(limit < 250 ? 0.01 + 0.01 * limit : limit < 253 ? 32.0 : 40.0);
   if ((limit & 1U) != 0) cfg.accept_limit_rad[1] = 0.436;  // per actuator: one fin at its travel
   cfg.timeout_s = 0.001 * (1U + in.u8());
+  cfg = svsim::with_curves(cfg, 1e-3, 0.001 * (in.u8() % 64U));  // the predicted hold's span: 1 to 63 periods
   svsim::Vec5 neutral;
   for (Eigen::Index i = 0; i < 5; ++i) neutral(i) = 0.001 * static_cast<std::int8_t>(in.u8());
   Run(cfg, neutral).run(in);

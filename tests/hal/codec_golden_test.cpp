@@ -51,41 +51,42 @@ TEST(CodecGolden, ActuatorCommands) {
 
 TEST(CodecGolden, ActuatorCurves) {
   CanFrame f;
-  // Fin 2's curve (ID 0x0A8 + 2): age 3 (bits 16-21), u0 0.25 rad = 25000 LSB (19 bits from bit 22: raw bits
-  // 3, 5, 7, 8, 13, 14 at frame bits 25, 27, 29, 30, 35, 36), b -1.5 rad/s = -150 LSB = 4096 - 150 = 0xF6A (12
-  // bits from bit 41: raw bits 1, 3, 5, 6, 8-11 at 42, 44, 46, 47, 49-52), c 40 rad/s^2 = 160 LSB (11 bits from
-  // bit 53: raw bits 5 and 7 at 58 and 60), counter 5, no flags. Bytes 1-7: 05 | 03 (age) | 6A | 18 | D4 | 1E |
-  // 14; CRC over AA 00 | 05 03 6A 18 D4 1E 14 = 0x93.
-  const ActuatorCurve fin2{2, 0.25, -1.5, 40.0, 3, false};
+  // Fin 2's curve (ID 0x0A8 + 2): age 3 (bits 16-21), u0 0.25 rad = 25000 LSB (17 bits from bit 22: raw bits
+  // 3, 5, 7, 8, 13, 14 at frame bits 25, 27, 29, 30, 35, 36), delta_mid -0.015 rad = -150 LSB of 1e-4 rad =
+  // 4096 - 150 = 0xF6A (12 bits from bit 39: raw bits 1, 3, 5, 6, 8-11 at 40, 42, 44, 45, 47-50), delta_end
+  // 0.04 rad = 400 LSB = 0x190 (13 bits from bit 51: raw bits 4, 7, 8 at 55, 58, 59), counter 5, no flags.
+  // Bytes 1-7: 05 | 03 (age) | 6A | 18 (bits 35, 36) | B5 (40, 42, 44, 45, 47) | 87 (48, 49, 50, 55) | 0C (58,
+  // 59); CRC over AA 00 | 05 03 6A 18 B5 87 0C = 0x02.
+  const ActuatorCurve fin2{2, 0.25, -0.015, 0.04, 3, false};
   ASSERT_EQ(encode(fin2, 5, f), Status::ok);
-  expect_frame(f, 0x0AA, {0x05, 0x03, 0x6A, 0x18, 0xD4, 0x1E, 0x14}, 0x93);
+  expect_frame(f, 0x0AA, {0x05, 0x03, 0x6A, 0x18, 0xB5, 0x87, 0x0C}, 0x02);
   ActuatorCurve back{};
   std::uint8_t ctr = 0;
   ASSERT_EQ(decode(f, back, ctr), Status::ok);
   EXPECT_EQ(back.index, 2);
   EXPECT_EQ(ctr, 5);
   EXPECT_DOUBLE_EQ(back.deflection_rad, 25000 * 1e-5);
-  EXPECT_DOUBLE_EQ(back.slope_rad_s, -150 * 1e-2);
-  EXPECT_DOUBLE_EQ(back.curvature_rad_s2, 40.0);
+  EXPECT_DOUBLE_EQ(back.delta_mid_rad, -150 * 1e-4);
+  EXPECT_DOUBLE_EQ(back.delta_end_rad, 400 * 1e-4);
   EXPECT_EQ(back.age_periods, 3);
   EXPECT_FALSE(back.keepalive);
-  // The cavitator's keepalive of a flat curve at its end: age 63 (0x3F), u0 -0.1 rad = -10000 = 2^19 - 10000 =
-  // 0x7D8F0 (raw bits 0-1 in byte 2's top bits: 0; bits 2-9 = 0x3C; 10-17 = 0xF6; bit 18 = 1 in byte 5), b = c =
-  // 0, counter 15 | keepalive: byte 1 = 0x1F; CRC over A8 00 | 1F 3F 3C F6 01 00 00 = 0x66.
+  // The cavitator's keepalive of a flat curve at its end: age 63 (0x3F), u0 -0.1 rad = -10000 = 2^17 - 10000 =
+  // 0x1D8F0 (raw bits 0-1 in byte 2's top bits: 0; bits 2-9 = 0x3C; bits 10-16 = 0x76 in byte 4, bit 7 clear),
+  // no change, counter 15 | keepalive: byte 1 = 0x1F; CRC over A8 00 | 1F 3F 3C 76 00 00 00 = 0xDC.
   ASSERT_EQ(encode(ActuatorCurve{0, -0.1, 0.0, 0.0, 63, true}, 15, f), Status::ok);
-  expect_frame(f, 0x0A8, {0x1F, 0x3F, 0x3C, 0xF6, 0x01, 0x00, 0x00}, 0x66);
+  expect_frame(f, 0x0A8, {0x1F, 0x3F, 0x3C, 0x76, 0x00, 0x00, 0x00}, 0xDC);
   // A curve is never saturated: each field's end, one LSB beyond it, the age beyond 6 bits, a NaN.
-  EXPECT_EQ(encode(ActuatorCurve{1, 2.62143, 20.47, 255.75, 63, false}, 0, f), Status::ok);
-  EXPECT_EQ(encode(ActuatorCurve{1, 2.62144, 0.0, 0.0, 0, false}, 0, f), Status::out_of_range);
-  EXPECT_EQ(encode(ActuatorCurve{1, 0.0, -20.48, 0.0, 0, false}, 0, f), Status::out_of_range);
-  EXPECT_EQ(encode(ActuatorCurve{1, 0.0, 0.0, 256.0, 0, false}, 0, f), Status::out_of_range);
+  EXPECT_EQ(encode(ActuatorCurve{1, 0.65535, 0.2047, -0.4095, 63, false}, 0, f), Status::ok);
+  EXPECT_EQ(encode(ActuatorCurve{1, 0.65536, 0.0, 0.0, 0, false}, 0, f), Status::out_of_range);
+  EXPECT_EQ(encode(ActuatorCurve{1, 0.0, -0.2048, 0.0, 0, false}, 0, f), Status::out_of_range);
+  EXPECT_EQ(encode(ActuatorCurve{1, 0.0, 0.0, 0.4096, 0, false}, 0, f), Status::out_of_range);
   EXPECT_EQ(encode(ActuatorCurve{1, 0.0, 0.0, 0.0, 64, false}, 0, f), Status::invalid_argument);
   EXPECT_EQ(encode(ActuatorCurve{5, 0.0, 0.0, 0.0, 0, false}, 0, f), Status::invalid_argument);
   EXPECT_EQ(encode(ActuatorCurve{1, 0.0, std::nan(""), 0.0, 0, false}, 0, f), Status::invalid_argument);
-  // The curvature's "not available" raw value (-2^10: only bit 63 set) is refused as such.
+  // delta_end's "not available" raw value (-2^12: only bit 63 set) is refused as such.
   ASSERT_EQ(encode(fin2, 5, f), Status::ok);
-  f.data[6] = static_cast<std::uint8_t>(f.data[6] & 0x1FU);  // curvature raw bits 0-2 (frame bits 53-55) clear
-  f.data[7] = 0x80;                                          // raw bit 10 (frame bit 63) alone
+  f.data[6] = static_cast<std::uint8_t>(f.data[6] & 0x07U);  // delta_end raw bits 0-4 (frame bits 51-55) clear
+  f.data[7] = 0x80;                                          // raw bit 12 (frame bit 63) alone
   f.data[0] = frame_crc(f);
   EXPECT_EQ(decode(f, back, ctr), Status::value_not_available);
   // A plain command's length on a curve ID is refused.

@@ -298,8 +298,8 @@ TEST(Dbc, AgreesWithTheCodec) {
     check(kCurveBaseId + i,
           {{"Age", 16, kCurveAgeBits, 1.0},
            {"Deflection", 22, kCurveDeflectionBits, kDeflectionLsbRad},
-           {"Slope", 41, kCurveSlopeBits, kCurveSlopeLsbRadS},
-           {"Curvature", 53, kCurveCurvatureBits, kCurveCurvatureLsbRadS2}},
+           {"DeltaMid", 39, kCurveMidBits, kCurvePointLsbRad},
+           {"DeltaEnd", 51, kCurveEndBits, kCurvePointLsbRad}},
           kCurveLen);
     EXPECT_EQ(frames.at(kCurveBaseId + i).second.at("Keepalive").start, 12);
   }

@@ -57,12 +57,15 @@ check "a coasting time of 2^31 periods and more (--set node.coast_ms=3e9)" "node
 check "a re-entry faster than half the control rate (--set controller.reentry_rad_s=600)" "controller.reentry_rad_s" \
     "${run[@]}" --set controller.reentry_rad_s=600
 check "--candump without --codec" "--candump" "${run[@]}" --candump
-check "the predicted hold over the codec (--codec --set trigger.hold=predicted)" "trigger.hold" \
-    "${run[@]}" --profile flyable --codec --set trigger.hold=predicted
+check "the first-order hold over the codec (--codec --set trigger.hold=first)" "trigger.hold" \
+    "${run[@]}" --profile flyable --codec --set trigger.hold=first
+check "the predicted hold with a travel beyond ACT_CRV's field (--codec)" "limits.travel_rad" \
+    "${run[@]}" --profile flyable --codec --set trigger.hold=predicted --set limits.travel_rad=0.7
 check "a predicted hold's span of 0 s (--set trigger.hold_span_s=0)" "trigger.hold_span_s" \
     "${run[@]}" --profile flyable --set trigger.hold=predicted --set trigger.hold_span_s=0
-check "svfc with the predicted hold (--set trigger.hold=predicted)" "trigger.hold" \
-    "$svfc" --mode realtime --set allocation.mode=constrained --set trigger.space=effect --set trigger.hold=predicted
+check "svfc with the predicted hold over 63 periods (--set trigger.hold_span_s=0.1)" "trigger.hold_span_s" \
+    "$svfc" --mode realtime --set allocation.mode=constrained --set trigger.space=effect --set trigger.hold=predicted \
+    --set limits.travel_rad=0.4 --set trigger.hold_span_s=0.1
 check "node.actuator_fault_ms=50 with the exact allocation" "node.actuator_fault_ms" \
     "${run[@]}" --set node.actuator_fault_ms=50
 check "a negative node.actuator_fault_ms" "node.actuator_fault_ms" "${run[@]}" \
@@ -79,8 +82,8 @@ check "a grace time beyond the peer timeout" "--grace" "${hil[@]}" --grace 20 --
 check "--fault stuck:node=5 (there is no actuator 5)" "node" "${hil[@]}" --fault stuck:node=5,at=1
 check "--fault stuck:pos=middle" "pos" "${hil[@]}" --fault stuck:node=1,pos=middle
 check "--fault stuck:node=1.5" "node" "${hil[@]}" --fault stuck:node=1.5
-check "svsim hil with the predicted hold (--set trigger.hold=predicted)" "trigger.hold" "${hil[@]}" \
-    --profile flyable --set trigger.hold=predicted
+check "svsim hil with the first-order hold (--set trigger.hold=first)" "trigger.hold" "${hil[@]}" \
+    --profile flyable --set trigger.hold=first
 # The firmware's epoch file missing, or one svfc would refuse: svsim refuses it before starting svfc (not a dead
 # peer later) and before it advances its own svsim.epoch.
 keys="$work/keys"

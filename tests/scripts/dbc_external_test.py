@@ -64,9 +64,9 @@ def expect(mid, data, want):
 expect(0x0A3, [0x6F, 0x07, 0xA8, 0x61, 0x00], {"Deflection": 0.25, "AliveCounter": 7, "Keepalive": 0})
 # ACT_CMD_CAV keepalive, -1.5 rad, counter 15.
 expect(0x0A0, [0x68, 0x1F, 0x10, 0xB6, 0xFD], {"Deflection": -1.5, "AliveCounter": 15, "Keepalive": 1})
-# ACT_CRV_FIN2: age 3, u0 0.25 rad, b -1.5 rad/s, c 40 rad/s^2, counter 5 (CodecGolden.ActuatorCurves).
-expect(0x0AA, [0x93, 0x05, 0x03, 0x6A, 0x18, 0xD4, 0x1E, 0x14],
-       {"Age": 3, "Deflection": 0.25, "Slope": -1.5, "Curvature": 40, "AliveCounter": 5, "Keepalive": 0})
+# ACT_CRV_FIN2: age 3, u0 0.25 rad, -0.015 rad at T/2, +0.04 rad at T, counter 5 (CodecGolden.ActuatorCurves).
+expect(0x0AA, [0x02, 0x05, 0x03, 0x6A, 0x18, 0xB5, 0x87, 0x0C],
+       {"Age": 3, "Deflection": 0.25, "DeltaMid": -0.015, "DeltaEnd": 0.04, "AliveCounter": 5, "Keepalive": 0})
 # ACT_FB_FIN2, -0.4363 rad at its travel stop, counter 5 (CodecGolden.ActuatorFeedback).
 expect(0x0B2, [0x30, 0x15, 0x92, 0x55, 0xFF], {"Deflection": -0.4363, "AliveCounter": 5, "AtTravel": 1})
 # FC_STATUS: status 41 (spoofed), mode 0x29 = trigger enabled (bit 0) | degraded (1 << 3) | intrusion (bit 5),

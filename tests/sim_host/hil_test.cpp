@@ -180,6 +180,41 @@ TEST(Hil, LockstepWithARealSensorMatchesTheInProcessRunExactly) {
   EXPECT_GT(lines, 3000) << "1 s: 3000 sensor frames at least";
 }
 
+TEST(Hil, ThePredictedHoldOverVcanIsTheInProcessRunExactly) {
+  REQUIRE_VCAN();
+  // The predicted hold's curves as ACT_CRV frames (hal/can/protocol.hpp) between svfc and the simulator's
+  // actuator nodes: the same trace as in-process and a log of curves only, 0x0A8-0x0AC, no ACT_CMD.
+  const std::string h = dir("curve_lockstep"), c = dir("curve_codec");
+  const std::vector<std::string> common{"--scenario", "pitch-sine",
+                                        "--profile",  "flyable",
+                                        "--actuator", "servo",
+                                        "--duration", "1",
+                                        "--set",      "sensor.preset=mems",
+                                        "--set",      "trigger.min_interval_s=0.01",
+                                        "--set",      "trigger.hold=predicted",
+                                        "--quiet"};
+  std::vector<std::string> hil{"svsim", "hil", "--firmware", kFirmware, "--out-dir", h};
+  std::vector<std::string> run{"svsim", "run", "--codec", "--out-dir", c};
+  hil.insert(hil.end(), common.begin(), common.end());
+  run.insert(run.end(), common.begin(), common.end());
+  ASSERT_EQ(cli(hil), 0);
+  ASSERT_EQ(cli(run), 0);
+  const std::string th = slurp(h + "/trace.csv");
+  ASSERT_GT(th.size(), 1000u);
+  EXPECT_TRUE(th == slurp(c + "/trace.csv")) << "the lockstep trace over vcan differs from the in-process codec run";
+  std::istringstream log(slurp(h + "/candump.log"));
+  long curves = 0, commands = 0;
+  for (std::string line; std::getline(log, line);) {
+    const std::size_t at = line.find(" vcan0 ");
+    ASSERT_NE(at, std::string::npos) << line;
+    const std::string id = line.substr(at + 7, 3);
+    if (id >= "0A8" && id <= "0AC") ++curves;
+    if (id >= "0A0" && id <= "0A4") ++commands;
+  }
+  EXPECT_GT(curves, 50);
+  EXPECT_EQ(commands, 0) << "under the predicted hold every frame to an actuator is an ACT_CRV";
+}
+
 TEST(Hil, SpinningLockstepIsTheBlockingRunExactly) {
   // --spin changes only how each side waits for the other's side-channel message (polling before blocking):
   // every trace and every count must be those of the blocking run, also with frames lost on the bus. It needs

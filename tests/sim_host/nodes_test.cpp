@@ -87,6 +87,42 @@ TEST(SpoofedFrames, OnTheNodesOwnIdsAreCountedAndChangeNothing) {
 }
 
 // actuator.feedback_ms in control periods: rounded to the nearest whole period, at least one, 0 = none.
+TEST(ActuatorNodes, FollowTheCurveOfAnActCrvFrameFromItsAge) {
+  // Span 40 ms at 1 ms. u0 0.1 rad, +0.01 rad at T/2, +0.03 rad at T: b = (4 x 0.01 - 0.03) / 0.04 = 0.25 rad/s,
+  // c = 2 (0.03 - 2 x 0.01) / 0.04^2 = 12.5 rad/s^2; u(0.02) = 0.1 + 0.005 + 0.005 = 0.11 (u0 + mid), u(0.04) =
+  // 0.13 (u0 + end), held after the span.
+  ActuatorNodes nodes(with_curves(ActuatorNodeConfig{}, 1e-3, 0.04), Vec5::Zero());
+  svfc::hal::CanFrame f;
+  ASSERT_EQ(can::encode(can::ActuatorCurve{2, 0.1, 0.01, 0.03, 0, false}, 0, f), svfc::Status::ok);
+  EXPECT_EQ(nodes.handle(f, 0.0), ActuatorNodes::Outcome::accepted);
+  EXPECT_DOUBLE_EQ(nodes.command_rad()(2), 0.1);
+  for (const auto& [t, u] : std::vector<std::pair<double, double>>{
+           {0.01, 0.1 + 0.0025 + 0.00125}, {0.02, 0.11}, {0.04, 0.13}, {0.1, 0.13}}) {
+    nodes.tick(t);
+    EXPECT_NEAR(nodes.command_rad()(2), u, 1e-12) << t;
+  }
+  // A keepalive at 0.12 s with age 63 (a curve beyond its span): still its end, 0.13.
+  ASSERT_EQ(can::encode(can::ActuatorCurve{2, 0.1, 0.01, 0.03, 63, true}, 1, f), svfc::Status::ok);
+  EXPECT_EQ(nodes.handle(f, 0.12), ActuatorNodes::Outcome::keepalive);
+  EXPECT_NEAR(nodes.command_rad()(2), 0.13, 1e-12);
+  // A frame retried 10 periods late (age 10) lands where the first would have been: at 0.15 s its s is 0.01 s.
+  ASSERT_EQ(can::encode(can::ActuatorCurve{2, 0.1, 0.01, 0.03, 10, false}, 2, f), svfc::Status::ok);
+  EXPECT_EQ(nodes.handle(f, 0.15), ActuatorNodes::Outcome::accepted);
+  EXPECT_NEAR(nodes.command_rad()(2), 0.1 + 0.0025 + 0.00125, 1e-12);
+  // A plain ACT_CMD ends the curve: held from then on (the actuator's one alive-counter sequence goes on: 3).
+  ASSERT_EQ(can::encode(can::ActuatorCommand{2, -0.05, false}, 3, f), svfc::Status::ok);
+  EXPECT_EQ(nodes.handle(f, 0.16), ActuatorNodes::Outcome::accepted);
+  nodes.tick(0.17);
+  EXPECT_DOUBLE_EQ(nodes.command_rad()(2), -0.05);
+  // The curve stays within the accept limit (the travel): u0 0.4 rising by 0.1 on a 0.43 rad limit.
+  ActuatorNodes limited(
+      with_curves(with_travel_limits(ActuatorNodeConfig{}, {0.43, 0.43, 0.43, 0.43, 0.43}), 1e-3, 0.04), Vec5::Zero());
+  ASSERT_EQ(can::encode(can::ActuatorCurve{1, 0.4, 0.05, 0.1, 0, false}, 0, f), svfc::Status::ok);
+  EXPECT_EQ(limited.handle(f, 0.0), ActuatorNodes::Outcome::accepted);
+  limited.tick(0.04);
+  EXPECT_NEAR(limited.command_rad()(1), 0.43 + 0.5e-5, 1e-12);
+}
+
 TEST(ActuatorNodes, FeedbackPeriodInSteps) {
   EXPECT_EQ(feedback_period_steps(0.0, 1e-3), 0);
   EXPECT_EQ(feedback_period_steps(1.0, 1e-3), 1);

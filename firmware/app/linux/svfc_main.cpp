@@ -539,11 +539,8 @@ static int svfc_main(int argc, char** argv) {
     std::cerr << "svfc: configuration error: " << err->message() << '\n';
     return kExitUsage;
   }
-  if (cfg.controller.command_hold != svfc::core::CommandHold::zero) {
-    std::cerr << "svfc: configuration error: key 'trigger.hold': "
-              << (cfg.controller.command_hold == svfc::core::CommandHold::first ? "first needs a slope"
-                                                                                : "predicted needs a curve")
-              << " in the actuator command frame, which ACT_CMD does not carry (svsim run without --codec only)\n";
+  if (const std::optional<svfc::config::Error> e = svfc::config::check_bus_carries(cfg, !o.auth_key.empty())) {
+    std::cerr << "svfc: configuration error: " << e->message() << '\n';
     return kExitUsage;
   }
   if (o.spin && o.mode != "lockstep") {

@@ -192,13 +192,13 @@ namespace {
 constexpr unsigned kCurveAgeStart = 16;
 constexpr Field kCurveFields[3] = {
     {kCurveAgeStart + kCurveAgeBits, kCurveDeflectionBits, kDeflectionLsbRad},
-    {kCurveAgeStart + kCurveAgeBits + kCurveDeflectionBits, kCurveSlopeBits, kCurveSlopeLsbRadS},
-    {64 - kCurveCurvatureBits, kCurveCurvatureBits, kCurveCurvatureLsbRadS2}};
-static_assert(kCurveFields[1].start + kCurveSlopeBits == kCurveFields[2].start, "ACT_CRV back to back");
+    {kCurveAgeStart + kCurveAgeBits + kCurveDeflectionBits, kCurveMidBits, kCurvePointLsbRad},
+    {64 - kCurveEndBits, kCurveEndBits, kCurvePointLsbRad}};
+static_assert(kCurveFields[1].start + kCurveMidBits == kCurveFields[2].start, "ACT_CRV back to back");
 }  // namespace
 
 Status encode(const ActuatorCurve& m, std::uint8_t counter, CanFrame& out) noexcept {
-  const double v[3] = {m.deflection_rad, m.slope_rad_s, m.curvature_rad_s2};
+  const double v[3] = {m.deflection_rad, m.delta_mid_rad, m.delta_end_rad};
   if (m.index >= kActuatorCount || m.age_periods > kCurveMaxAge) return Status::invalid_argument;
   std::int32_t raw[3];
   for (std::size_t i = 0; i < 3; ++i) {
@@ -227,8 +227,8 @@ Status decode(const CanFrame& f, ActuatorCurve& m, std::uint8_t& counter) noexce
   }
   m.index = static_cast<std::uint8_t>(f.id - kCurveBaseId);
   m.deflection_rad = v[0];
-  m.slope_rad_s = v[1];
-  m.curvature_rad_s2 = v[2];
+  m.delta_mid_rad = v[1];
+  m.delta_end_rad = v[2];
   m.age_periods = static_cast<std::uint8_t>(get_field(f, kCurveAgeStart, kCurveAgeBits));
   m.keepalive = (flags_of(f) & kFlagKeepalive) != 0;
   counter = counter_of(f);

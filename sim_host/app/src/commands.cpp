@@ -270,7 +270,7 @@ int cmd_run(const RunCommand& rc, const ModelOptions& m) {
   const Scenario sc = scenario_of(rc);
   const SimConfig cfg = build_config(m, &sc, run_flags(rc));
   check_bus_options(rc, rc.codec);
-  if (rc.codec) check_bus_carries(cfg);  // before the output directory: a refused key creates nothing
+  if (rc.codec) check_bus_carries(cfg, !rc.auth_key.empty());  // before the output directory: nothing created
   ClosedLoopOptions opt;
   opt.duration_s = run_length(rc, sc, cfg);
   opt.codec = rc.codec;
@@ -383,7 +383,7 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
     throw ConfigError("--spin: needs 2 CPUs, this process may use " + std::to_string(svfc::app::usable_cpus()) +
                       " (two pollers on one CPU keep each other from answering)");
   }
-  check_bus_carries(cfg);
+  check_bus_carries(cfg, !rc.auth_key.empty());
   make_out_dir(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.
@@ -461,7 +461,7 @@ int cmd_sweep(SweepCommand& sw, const ModelOptions& m) {
   base.config = build_config(m, &base.scenario, run_flags(rc));
   base.options.duration_s = run_length(rc, base.scenario, base.config);
   base.options.codec = sw.codec;
-  if (sw.codec) check_bus_carries(base.config);  // before the campaign file: every run would be refused
+  if (sw.codec) check_bus_carries(base.config, false);  // before the campaign file: every run would be refused
   if (sw.scalar == "float") base.options.scalar = Scalar::single;
   else if (sw.scalar != "double") throw ConfigError("--scalar: expected double or float, got '" + sw.scalar + "'");
   // Every grid value must parse for its key before the first row is written (a drawn value outside a key's

@@ -124,7 +124,7 @@ bool FaultInjector::applies(const FaultSpec& s, int d, const CanFrame& f) const 
     case FaultIds::sensor:
       return f.id >= can::kSensorAttitudeId && f.id <= can::kSensorSampleFdId;  // the classic three and FD
     case FaultIds::actuator:
-      return can::is_actuator_id(f.id);
+      return can::is_command_id(f.id);
     case FaultIds::status:
       return f.id == can::kFirmwareStatusId;
   }

@@ -324,23 +324,47 @@ ActuatorNodes::Outcome ActuatorNodes::handle(const svfc::hal::CanFrame& f, doubl
     (void)counters_.rejects.add(svfc::Status::spoofed);
     return Outcome::rejected;
   }
-  if (!can::is_actuator_id(f.id) || f.error) return Outcome::not_for_us;
-  can::ActuatorCommand cmd;
+  if (!can::is_command_id(f.id) || f.error) return Outcome::not_for_us;
   std::uint8_t ctr = 0;
-  svfc::Status s = can::decode(f, cmd, ctr);
-  if (s == svfc::Status::ok && !(std::abs(cmd.deflection_rad) <= cfg_.accept_limit_rad[cmd.index]))
+  if (can::is_curve_id(f.id)) {
+    can::ActuatorCurve cv;
+    const svfc::Status decoded = can::decode(f, cv, ctr);  // before admit() reads cv
+    const Outcome o = admit(decoded, cv.index, cv.deflection_rad, ctr, cv.keepalive, t_s);
+    if (o != Outcome::rejected) {
+      // The quadratic through u0, u0 + mid at T/2 and u0 + end at T (svfc::core::curve_through's formula).
+      const double span = cfg_.curve_span_s;
+      const double b = span > 0.0 ? (4.0 * cv.delta_mid_rad - cv.delta_end_rad) / span : 0.0;
+      const double c = span > 0.0 ? 2.0 * (cv.delta_end_rad - 2.0 * cv.delta_mid_rad) / (span * span) : 0.0;
+      curve_[cv.index] = {true, cv.deflection_rad, b, c,
+                          t_s - static_cast<double>(cv.age_periods) * cfg_.curve_period_s};
+      command_(cv.index) = curve_at(cv.index, t_s);
+    }
+    return o;
+  }
+  can::ActuatorCommand cmd;
+  const svfc::Status decoded = can::decode(f, cmd, ctr);
+  const Outcome o = admit(decoded, cmd.index, cmd.deflection_rad, ctr, cmd.keepalive, t_s);
+  if (o != Outcome::rejected) {
+    command_(cmd.index) = cmd.deflection_rad;
+    curve_[cmd.index].on = false;
+  }
+  return o;
+}
+
+ActuatorNodes::Outcome ActuatorNodes::admit(svfc::Status s, std::uint8_t index, double deflection_rad, std::uint8_t ctr,
+                                            bool keepalive, double t_s) {
+  if (s == svfc::Status::ok && !(std::abs(deflection_rad) <= cfg_.accept_limit_rad[index]))
     s = svfc::Status::out_of_range;
-  svfc::hal::can::SequenceCheck& seq = seq_[cmd.index];
+  svfc::hal::can::SequenceCheck& seq = seq_[index];
   if (s == svfc::Status::ok) s = seq.check(ctr);
   if (s != svfc::Status::ok) {
     (void)counters_.rejects.add(s);
     return Outcome::rejected;
   }
   seq.commit(ctr);
-  command_(cmd.index) = cmd.deflection_rad;
-  last_valid_t_[cmd.index] = t_s;
-  live_[cmd.index] = true;
-  if (cmd.keepalive) {
+  last_valid_t_[index] = t_s;
+  live_[index] = true;
+  if (keepalive) {
     ++counters_.keepalives;
     return Outcome::keepalive;
   }
@@ -348,14 +372,30 @@ ActuatorNodes::Outcome ActuatorNodes::handle(const svfc::hal::CanFrame& f, doubl
   return Outcome::accepted;
 }
 
+double ActuatorNodes::curve_at(std::size_t i, double t_s) const {
+  const Curve& c = curve_[i];
+  const double s = std::clamp(t_s - c.t0_s, 0.0, cfg_.curve_span_s);
+  return std::clamp(c.u0 + c.b * s + c.c * s * s, -cfg_.accept_limit_rad[i], cfg_.accept_limit_rad[i]);
+}
+
 void ActuatorNodes::tick(double t_s) {
   for (std::size_t i = 0; i < 5; ++i) {
     if (live_[i] && t_s - last_valid_t_[i] > cfg_.timeout_s + 1e-9) {
       live_[i] = false;
+      curve_[i].on = false;
       command_(static_cast<Eigen::Index>(i)) = neutral_(static_cast<Eigen::Index>(i));
       ++counters_.timeouts;
+    } else if (live_[i] && curve_[i].on) {
+      command_(static_cast<Eigen::Index>(i)) = curve_at(i, t_s);
     }
   }
+}
+
+ActuatorNodeConfig with_curves(ActuatorNodeConfig c, double dt_s, double hold_span_s) {
+  c.curve_period_s = dt_s;
+  const double periods = dt_s > 0.0 ? std::round(hold_span_s / dt_s) : 1.0;
+  c.curve_span_s = std::max(1.0, periods) * dt_s;
+  return c;
 }
 
 long feedback_period_steps(double feedback_ms, double dt_s) {

@@ -19,8 +19,8 @@ void TrafficMeter::record(const svfc::hal::CanFrame& f, FrameKind kind) {
     p->bits += w.total;
     p->data_phase_bits += w.data_phase;
   }
-  if (!f.extended && svfc::hal::can::is_actuator_id(f.id)) {
-    const std::size_t i = f.id - svfc::hal::can::kActuatorBaseId;
+  if (!f.extended && svfc::hal::can::is_command_id(f.id)) {
+    const std::size_t i = svfc::hal::can::command_index(f.id);
     if (kind == FrameKind::actuator) ++commands_[i];
     if (kind == FrameKind::keepalive) ++keepalives_[i];
   }

@@ -146,7 +146,9 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
   svfc::core::ReferenceGenerator<double> true_reference(cfg.firmware.reference);
   true_reference.set_table(cfg.firmware.table_rows.data(), cfg.firmware.table_rows.size());
   SensorNode sensor(cfg.sensor);
-  ActuatorNodes nodes(for_firmware(opt.actuator_nodes, cfg.firmware.node.keepalive_ms, cfg.firmware.controller.limits.travel_rad),
+  ActuatorNodes nodes(with_curves(for_firmware(opt.actuator_nodes, cfg.firmware.node.keepalive_ms,
+                                               cfg.firmware.controller.limits.travel_rad),
+                                  cfg.firmware.controller.dt_s, cfg.firmware.controller.hold_span_s),
                       cfg.actuators.neutral_rad);
   SummaryBuilder summary(sc.name, loop.dt());
   summary.set_travel(loop.travel_rad());
@@ -223,7 +225,7 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
       if (svfc::hal::can::is_sync_frame(f)) {
         meter.record_sync(f);
       } else {
-        const bool keep = svfc::hal::can::is_actuator_id(f.id) && f.len > 1 &&
+        const bool keep = svfc::hal::can::is_command_id(f.id) && f.len > 1 &&
                           ((static_cast<unsigned>(f.data[1]) >> 4U) & svfc::hal::can::kFlagKeepalive) != 0;
         meter.record(f, f.id == svfc::hal::can::kFirmwareStatusId ? FrameKind::status
                         : keep                                    ? FrameKind::keepalive
@@ -292,19 +294,15 @@ template <typename T> RunSummary run_virtual_bus(const SimConfig& cfg, const Sce
 
 }  // namespace
 
-void check_bus_carries(const SimConfig& cfg) {
-  const svfc::core::CommandHold hold = cfg.firmware.controller.command_hold;
-  if (hold != svfc::core::CommandHold::zero) {
-    throw ConfigError(std::string("key 'trigger.hold': ") +
-                      (hold == svfc::core::CommandHold::first ? "first needs a slope" : "predicted needs a curve") +
-                      " in the actuator command frame, which ACT_CMD does not carry (svsim run without --codec only)");
-  }
+void check_bus_carries(const SimConfig& cfg, bool authenticated) {
+  if (std::optional<svfc::config::Error> e = svfc::config::check_bus_carries(cfg.firmware, authenticated))
+    throw ConfigError(e->message());
 }
 
 RunSummary run_closed_loop(const SimConfig& cfg, const Scenario& scenario, const ClosedLoopOptions& opt,
                            const StepSink& sink) {
   if (opt.codec) {
-    check_bus_carries(cfg);
+    check_bus_carries(cfg, opt.auth.enabled);
     return opt.scalar == Scalar::single ? run_virtual_bus<float>(cfg, scenario, opt, sink)
                                         : run_virtual_bus<double>(cfg, scenario, opt, sink);
   }

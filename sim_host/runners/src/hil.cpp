@@ -159,7 +159,9 @@ class HilSession {
         opt_(opt),
         sink_(sink),
         loop_(cfg, sc, opt.duration_s),
-        nodes_(for_firmware(opt.actuator_nodes, cfg.firmware.node.keepalive_ms, cfg.firmware.controller.limits.travel_rad),
+        nodes_(with_curves(for_firmware(opt.actuator_nodes, cfg.firmware.node.keepalive_ms,
+                                        cfg.firmware.controller.limits.travel_rad),
+                           cfg.firmware.controller.dt_s, cfg.firmware.controller.hold_span_s),
                cfg.actuators.neutral_rad),
         sensor_(cfg.sensor),
         faults_(opt.faults, opt.fault_seed, loop_.dt()),
@@ -326,7 +328,7 @@ class HilSession {
         if (late) ++acc_.fw_late;
         meter_.record(f, kind_of(f));
         if (f.id == can::kFirmwareStatusId) note_status(f, t);
-        if (can::is_actuator_id(f.id) && !saw_command_) {
+        if (can::is_command_id(f.id) && !saw_command_) {
           saw_command_ = true;
           latency_ns_.add(mono_ns() - sensor_sent_ns_);
         }
@@ -399,7 +401,7 @@ class HilSession {
   }
 
   static bool is_firmware_id(const CanFrame& f) {
-    return !f.extended && (can::is_actuator_id(f.id) || f.id == can::kFirmwareStatusId);
+    return !f.extended && (can::is_command_id(f.id) || f.id == can::kFirmwareStatusId);
   }
   static FrameKind kind_of(const CanFrame& f) {
     if (f.id == can::kFirmwareStatusId) return FrameKind::status;
@@ -423,8 +425,8 @@ class HilSession {
   }
 
   void to_nodes(const CanFrame& f, double t, long k) {
-    if (can::is_actuator_id(f.id) && !f.extended &&
-        faults_.actuator_dead(static_cast<int>(f.id - can::kActuatorBaseId), k)) {
+    if (can::is_command_id(f.id) && !f.extended &&
+        faults_.actuator_dead(static_cast<int>(can::command_index(f.id)), k)) {
       ++acc_.to_dead_nodes;
       return;
     }
@@ -581,7 +583,7 @@ class HilSession {
       saw_command_ = false;
       drain([&](const CanFrame& f) {
         if (f.error) return;
-        if (is_firmware_id(f) && can::is_actuator_id(f.id) && kind_of(f) == FrameKind::actuator) event = true;
+        if (is_firmware_id(f) && can::is_command_id(f.id) && kind_of(f) == FrameKind::actuator) event = true;
         receive(f, k, t, nullptr);
       });
       if (!fw.alive()) throw DeadPeerError("the firmware died at step " + std::to_string(k) + ": " + fw.describe());
@@ -780,7 +782,7 @@ bool enter_realtime_priority() {
 }
 
 RunSummary run_hil(const SimConfig& cfg, const Scenario& sc, const HilOptions& opt, const StepSink& sink) {
-  check_bus_carries(cfg);
+  check_bus_carries(cfg, opt.auth.enabled);
   HilSession session(cfg, sc, opt, sink);
   return session.run();
 }

@@ -689,6 +689,40 @@ app::NodeConfig node_config(const FirmwareConfig& c) {
   return n;
 }
 
+std::optional<Error> check_bus_carries(const FirmwareConfig& c, bool authenticated) {
+  const core::ControllerConfig& k = c.controller;
+  if (k.command_hold == core::CommandHold::first) {
+    return Error{"trigger.hold",
+                 "first needs a slope in the actuator command frame, which no frame carries (svsim run without "
+                 "--codec only)",
+                 {}};
+  }
+  if (k.command_hold != core::CommandHold::predicted) return std::nullopt;
+  if (authenticated) {
+    return Error{"trigger.hold",
+                 "predicted sends ACT_CRV, whose 8 bytes leave no room for a MAC: not with authenticated frames",
+                 {}};
+  }
+  // (raw / 1e5: the decimal the field's range is, 0.65535, not the rounding of raw x 1e-5)
+  static_assert(hal::can::kDeflectionLsbRad == 1e-5);
+  const double max_deflection = static_cast<double>(hal::can::raw_max(hal::can::kCurveDeflectionBits)) / 1e5;
+  for (double t : k.limits.travel_rad) {
+    if (t > max_deflection) {
+      return Error{"limits.travel_rad",
+                   "with trigger.hold = predicted at most " + format_number(max_deflection) +
+                       " rad (ACT_CRV's deflection field), got " + format_number(t),
+                   {}};
+    }
+  }
+  if (std::round(k.hold_span_s / k.dt_s) > hal::can::kCurveMaxAge) {
+    return Error{"trigger.hold_span_s",
+                 "at most " + std::to_string(hal::can::kCurveMaxAge) + " control periods (ACT_CRV's age field), got " +
+                     format_number(k.hold_span_s) + " s at controller.dt_s = " + format_number(k.dt_s) + " s",
+                 {}};
+  }
+  return std::nullopt;
+}
+
 std::optional<Error> check(const FirmwareConfig& c) {
   const model::VehicleParams& v = c.controller.vehicle;
   const model::CavityAtTail cav = model::cavity_at_tail(v);

@@ -277,7 +277,7 @@ template <typename T> class ControlNode {
     } else if (is_feedback_id(f.id) && !f.extended) {
       on_feedback(f);
       return false;
-    } else if (!f.extended && (is_actuator_id(f.id) || f.id == kFirmwareStatusId)) {
+    } else if (!f.extended && (is_command_id(f.id) || f.id == kFirmwareStatusId)) {
       on_spoofed(f);
       return false;
     } else {
@@ -334,7 +334,7 @@ template <typename T> class ControlNode {
         if (r.send) {
           out.event = r.event;
           if (r.event) ++counters_.events;
-          send_command(r.u_rad, !trigger_enabled_ || force_all_, k, out);
+          send_command(r.u_rad, !trigger_enabled_ || force_all_, k, out, true);
         }
       } else {
         ++counters_.stale_steps;
@@ -359,7 +359,7 @@ template <typename T> class ControlNode {
       if (good && r.send) {
         out.event = r.event;
         if (r.event) ++counters_.events;
-        send_command(r.u_rad, !trigger_enabled_ || force_all_, k, out);
+        send_command(r.u_rad, !trigger_enabled_ || force_all_, k, out, true);
       }
     }
     if (coasted) {
@@ -456,19 +456,53 @@ template <typename T> class ControlNode {
   /// A frame that fails to leave still counts as sent (held_ and sent_lsb_ take the new value); the next step
   /// repeats it as a keepalive (send_keepalives) unless that step sends the actuator a command of its own.
   /// O(actuators).
-  void send_command(const core::Vec5<T>& u, bool all, std::uint64_t k, StepOutcome& out) noexcept {
+  /// Under the predicted hold (Controller::predicted_hold()) the frames are ACT_CRV: the controller's curve
+  /// when `event` (the command is its event's, `u` the curve's start), quantised to the frame's grid and handed
+  /// back to the controller (Controller::set_curve), or a flat curve (the safe command); every actuator gets
+  /// one (no deadband: a new curve changes the actuator's future even where u0 did not move).
+  void send_command(const core::Vec5<T>& u, bool all, std::uint64_t k, StepOutcome& out, bool event = false) noexcept {
     hal::CanFrame frames[hal::can::kActuatorCount];
     std::int32_t lsb[hal::can::kActuatorCount];
+    bool curved = false;
+    core::Vec5<T> mid = core::Vec5<T>::Zero(), end = core::Vec5<T>::Zero();
+    if constexpr (!core::kConstrainedFlash) {
+      curved = controller_.predicted_hold();
+      if (curved && event) {
+        controller_.set_curve(
+            core::quantise_curve(controller_.curve(), hal::can::kCurvePointLsbRad,
+                                 hal::can::raw_max(hal::can::kCurveMidBits) * hal::can::kCurvePointLsbRad,
+                                 hal::can::raw_max(hal::can::kCurveEndBits) * hal::can::kCurvePointLsbRad,
+                                 controller_.slew_step_rad(), T(dt_s_), mid, end));
+      }
+    }
     for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
-      const hal::can::ActuatorCommand cmd{i, static_cast<double>(u(i)), false};
-      if (hal::can::deflection_lsb(cmd.deflection_rad, lsb[i]) != Status::ok ||
-          hal::can::encode(cmd, act_ctr_[i], frames[i]) != Status::ok) {
-        // Not representable (outside +-83.88607 rad or not finite): hold the previous command.
+      Status s = hal::can::deflection_lsb(static_cast<double>(u(i)), lsb[i]);
+      if constexpr (!core::kConstrainedFlash) {
+        if (curved && s == Status::ok) {
+          s = hal::can::encode(hal::can::ActuatorCurve{i, static_cast<double>(u(i)), static_cast<double>(mid(i)),
+                                                       static_cast<double>(end(i)), 0, false},
+                               act_ctr_[i], frames[i]);
+        }
+      }
+      if (!curved && s == Status::ok) {
+        s = hal::can::encode(hal::can::ActuatorCommand{i, static_cast<double>(u(i)), false}, act_ctr_[i], frames[i]);
+      }
+      if (s != Status::ok) {
+        // Not representable (outside the frame's range or not finite): hold the previous command.
         count_tx_failure(out);
         return;
       }
     }
-    const bool every = all || !have_command_ || node_.deadband_lsb == 0;
+    if constexpr (!core::kConstrainedFlash) {
+      if (curved) {
+        for (std::size_t i = 0; i < hal::can::kActuatorCount; ++i) {
+          curves_.mid[i] = static_cast<double>(mid(static_cast<Eigen::Index>(i)));
+          curves_.end[i] = static_cast<double>(end(static_cast<Eigen::Index>(i)));
+          curves_.began[i] = k;
+        }
+      }
+    }
+    const bool every = all || !have_command_ || node_.deadband_lsb == 0 || curved;
     for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
       const std::int64_t moved = static_cast<std::int64_t>(lsb[i]) - static_cast<std::int64_t>(sent_lsb_[i]);
       if (!every && (moved < 0 ? -moved : moved) < static_cast<std::int64_t>(node_.deadband_lsb)) {
@@ -529,8 +563,8 @@ template <typename T> class ControlNode {
   void on_spoofed(const hal::CanFrame& f) noexcept {
     (void)counters_.rejects.add(Status::spoofed);
     intrusion_ = true;
-    if (!hal::can::is_actuator_id(f.id)) return;
-    const auto i = static_cast<std::size_t>(f.id - hal::can::kActuatorBaseId);
+    if (!hal::can::is_command_id(f.id)) return;
+    const auto i = static_cast<std::size_t>(hal::can::command_index(f.id));
     ++counters_.spoofed_by_actuator[i];
     if constexpr (!core::kConstrainedFlash) {
       if (node_.spoof_response == SpoofResponse::reassert) {
@@ -623,8 +657,23 @@ template <typename T> class ControlNode {
       if (resend) ++counters_.feedback_resends;
       if (reassert) ++counters_.spoof_reasserts;
       hal::CanFrame f;
-      if (hal::can::encode(hal::can::ActuatorCommand{i, static_cast<double>(held_(i)), true}, act_ctr_[i], f) !=
-          Status::ok) {
+      Status s = Status::ok;
+      bool curved = false;
+      if constexpr (!core::kConstrainedFlash) {
+        curved = controller_.predicted_hold();
+        if (curved) {
+          // The curve in force, with its age: it lands where the first frame would have been.
+          const std::uint64_t age = k - curves_.began[i];
+          s = hal::can::encode(
+              hal::can::ActuatorCurve{
+                  i, static_cast<double>(held_(i)), curves_.mid[i], curves_.end[i],
+                  static_cast<std::uint8_t>(age < hal::can::kCurveMaxAge ? age : hal::can::kCurveMaxAge), true},
+              act_ctr_[i], f);
+        }
+      }
+      if (!curved)
+        s = hal::can::encode(hal::can::ActuatorCommand{i, static_cast<double>(held_(i)), true}, act_ctr_[i], f);
+      if (s != Status::ok) {
         count_tx_failure(out);  // cannot happen: held_ was representable when it was sent
         continue;
       }
@@ -723,6 +772,14 @@ template <typename T> class ControlNode {
   std::uint8_t act_ctr_[hal::can::kActuatorCount]{};
   std::uint8_t status_ctr_ = 0;
   core::Vec5<T> held_ = core::Vec5<T>::Zero();
+  /// The predicted hold's frames: each actuator's curve beyond its start (held_: its changes at T/2 and T, as
+  /// ACT_CRV carries them) and the step it began.
+  struct CurveFrames {
+    std::array<double, hal::can::kActuatorCount> mid{}, end{};
+    std::array<std::uint64_t, hal::can::kActuatorCount> began{};
+  };
+  struct NoCurveFrames {};
+  [[no_unique_address]] std::conditional_t<core::kConstrainedFlash, NoCurveFrames, CurveFrames> curves_{};
   bool have_command_ = false;
   bool force_all_ = true;  ///< The next command goes to every actuator (start-up, after the safe command).
   std::array<std::int32_t, hal::can::kActuatorCount> sent_lsb_{};       ///< Last command sent, in ACT_CMD LSB.

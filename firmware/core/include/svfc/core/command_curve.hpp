@@ -86,4 +86,54 @@ template <typename T> class CurveFit {
   std::uint32_t n_ = 0;
 };
 
+/// The curve through u0, u0 + mid at T/2 and u0 + end at T (T = the span, > 0): b = (4 mid - end) / T and
+/// c = 2 (end - 2 mid) / T^2; u0 and the span are kept. What an actuator node computes from an ACT_CRV frame.
+template <typename T> [[nodiscard]] CommandCurve<T> curve_through(const CommandCurve<T>& base, const Vec5<T>& mid,
+                                                                  const Vec5<T>& end) noexcept {
+  CommandCurve<T> c = base;
+  const T span = base.span_s;
+  for (Eigen::Index i = 0; i < 5; ++i) {
+    c.slope_rad_s(i) = (T(4) * mid(i) - end(i)) / span;
+    c.curvature_rad_s2(i) = T(2) * (end(i) - T(2) * mid(i)) / (span * span);
+  }
+  return c;
+}
+
+/// A curve on a bus's grid of points (ACT_CRV): its changes at T/2 and T (mid = b T/2 + c T^2/4, end = b T + c
+/// T^2) rounded to the LSB `lsb` inside the fields (|mid| <= max_mid, |end| <= max_end) and such that the curve
+/// through them is still within the slew rate over the span: the rate b + 2 c s is linear in s, so it is
+/// bounded by its ends, |4 mid - end| / T and |3 end - 4 mid| / T <= slew_step / dt. Of the nine grid points
+/// next to the rounded pair the nearest that keeps both (or the flat curve, mid = end = 0, which always does).
+/// Returns the curve through the chosen points (curve_through) and the points in `mid`, `end`. O(5 x 9).
+template <typename T>
+[[nodiscard]] CommandCurve<T> quantise_curve(const CommandCurve<T>& in, double lsb, double max_mid, double max_end,
+                                             const Vec5<T>& slew_step, T dt, Vec5<T>& mid, Vec5<T>& end) noexcept {
+  using std::abs;
+  using std::nearbyint;
+  const double span = double(in.span_s);
+  for (Eigen::Index i = 0; i < 5; ++i) {
+    const double b = double(in.slope_rad_s(i)), c = double(in.curvature_rad_s2(i));
+    const double m = b * span / 2.0 + c * span * span / 4.0, e = b * span + c * span * span;
+    const double reach = double(slew_step(i)) / double(dt) * span * (1.0 + 1e-12);
+    const double nm = std::floor(max_mid / lsb), ne = std::floor(max_end / lsb);
+    const double rm = std::clamp(nearbyint(m / lsb), -nm, nm), re = std::clamp(nearbyint(e / lsb), -ne, ne);
+    double best_m = 0.0, best_e = 0.0, best_d = -1.0;
+    for (int dm = -1; dm <= 1; ++dm) {
+      for (int de = -1; de <= 1; ++de) {
+        const double qm = std::clamp(rm + dm, -nm, nm) * lsb, qe = std::clamp(re + de, -ne, ne) * lsb;
+        if (abs(4.0 * qm - qe) > reach || abs(3.0 * qe - 4.0 * qm) > reach) continue;
+        const double d = (qm - m) * (qm - m) + (qe - e) * (qe - e);
+        if (best_d < 0.0 || d < best_d) {
+          best_d = d;
+          best_m = qm;
+          best_e = qe;
+        }
+      }
+    }
+    mid(i) = T(best_m);
+    end(i) = T(best_e);
+  }
+  return curve_through(in, mid, end);
+}
+
 }  // namespace svfc::core

@@ -376,6 +376,30 @@ template <typename T> class Controller {
   [[nodiscard]] const Conditioner<T>& conditioner() const noexcept { return conditioner_; }
   [[nodiscard]] const CommandTrigger<T>& command_trigger() const noexcept { return commands_; }
 
+  /// Whether the predicted hold is on (trigger.hold = predicted; never in a constrained-flash build).
+  [[nodiscard]] bool predicted_hold() const noexcept { return curving(); }
+  /// The predicted hold's curve of the last event (zero without the hold). O(1).
+  [[nodiscard]] CommandCurve<T> curve() const noexcept {
+    if constexpr (kConstrainedFlash) {
+      return {};
+    } else {
+      return ph_.curve;
+    }
+  }
+  /// The curve as the bus carries it (ControlNode: quantise_curve() of curve() at the frame's resolution), so
+  /// that the trigger compares with what the actuators follow. Takes the slope and curvature; u0 and the span
+  /// stay the controller's. O(5).
+  void set_curve(const CommandCurve<T>& c) noexcept {
+    if constexpr (!kConstrainedFlash) {
+      ph_.curve.slope_rad_s = c.slope_rad_s;
+      ph_.curve.curvature_rad_s2 = c.curvature_rad_s2;
+    } else {
+      (void)c;
+    }
+  }
+  /// The per-period slew limit (slew x dt) of each actuator, rad (what a curve's rate must stay within).
+  [[nodiscard]] const Vec5<T>& slew_step_rad() const noexcept { return slew_step_; }
+
  private:
   static std::array<Axis, 4> axes(const std::array<AllocAxis, 4>& p) noexcept {
     return {static_cast<Axis>(p[0]), static_cast<Axis>(p[1]), static_cast<Axis>(p[2]), static_cast<Axis>(p[3])};
@@ -494,6 +518,7 @@ template <typename T> class Controller {
         copy.observer_.extrapolate(dt_);
       }
       ph_.curve = fit.finish();
+      ph_.curve.span_s = T(ph_.span_periods) * dt_;  // the span the actuators use, whatever the fit reached
       // Within slew by construction: the curve's rate b + 2 c s is linear in s, so |b| and |b + 2 c span| within
       // the slew rate keep it there over the whole span (and each period's change, its mean, with it).
       const T span = ph_.curve.span_s;

@@ -158,12 +158,21 @@ struct ActuatorNodeConfig {
   /// set it to the configured travel (with_travel_limits), so a frame that would move a surface past its
   /// travel is refused, whoever sent it.
   std::array<double, 5> accept_limit_rad{32.0, 32.0, 32.0, 32.0, 32.0};
+  /// The predicted hold's curves (ACT_CRV): the firmware's control period and the curve's span (the
+  /// firmware's trigger.hold_span_s in whole periods), set by the runners (with_curves()). A curve is followed
+  /// as u0 + b s + c s^2, s = min((age + periods since it arrived) x period, span), within accept_limit_rad.
+  double curve_period_s = 1e-3;
+  double curve_span_s = 0.0;
 };
 
 /// `c` with each accept limit lowered to that actuator's travel (limits.travel_rad, the travel the firmware
 /// commands within) plus half a command LSB (a command clamped to the travel is quantised to the nearest
 /// 1e-5 rad, so it may lie up to half an LSB beyond it). A genuine command is never refused by this.
 [[nodiscard]] ActuatorNodeConfig with_travel_limits(ActuatorNodeConfig c, const std::array<double, 5>& travel_rad);
+
+/// `c` with the curve timing of a firmware with control period dt_s and predicted-hold span hold_span_s (rounded
+/// to whole periods, at least one, as the firmware's controller does).
+[[nodiscard]] ActuatorNodeConfig with_curves(ActuatorNodeConfig c, double dt_s, double hold_span_s);
 
 /// `c` as the runners use it with a firmware whose keepalive period is keepalive_ms and whose travel is
 /// travel_rad: the timeout from timeout_keepalives (when > 0), then with_travel_limits().
@@ -186,7 +195,7 @@ class ActuatorNodes {
   /// Validate one frame (ID, length, CRC, counter, range); a rejected frame changes nothing. A frame on the
   /// nodes' own position-report IDs (ACT_FB_*) is rejected as spoofed: no socket receives its own frames.
   Outcome handle(const svfc::hal::CanFrame& f, double t_s);
-  /// Apply the timeout at time t.
+  /// Apply the timeout at time t, and move each actuator that follows a curve to the curve's value at t.
   void tick(double t_s);
   /// The position reports (ACT_FB) due at step k, every `period_steps` (0: none): each actuator's measured
   /// deflection and its at-travel flag, and whether it went to neutral on its timeout. Returns how many
@@ -198,6 +207,11 @@ class ActuatorNodes {
   [[nodiscard]] bool any_neutral() const;
 
  private:
+  /// The checks every command frame passes after its decode (status s): within the accept limit, the +1 alive
+  /// counter; a valid one is counted and keeps the node live. O(1).
+  Outcome admit(svfc::Status s, std::uint8_t index, double deflection_rad, std::uint8_t ctr, bool keepalive,
+                double t_s);
+  [[nodiscard]] double curve_at(std::size_t i, double t_s) const;
   ActuatorNodeConfig cfg_;
   Vec5 neutral_;
   Vec5 command_;
@@ -205,6 +219,12 @@ class ActuatorNodes {
   std::array<double, 5> last_valid_t_{};
   std::array<bool, 5> live_{};
   std::array<std::uint8_t, 5> fb_ctr_{};
+  /// Each actuator's curve (ACT_CRV): start, slope, curvature and the time it began; none after an ACT_CMD.
+  struct Curve {
+    bool on = false;
+    double u0 = 0.0, b = 0.0, c = 0.0, t0_s = 0.0;
+  };
+  std::array<Curve, 5> curve_{};
   ActuatorNodeCounters counters_{};
 };
 

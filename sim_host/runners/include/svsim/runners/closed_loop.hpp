@@ -44,9 +44,10 @@ using StepSink = std::function<void(const StepRecord&)>;
 RunSummary run_closed_loop(const SimConfig& cfg, const Scenario& scenario, const ClosedLoopOptions& opt,
                            const StepSink& sink = {});
 
-/// ConfigError when cfg asks for what the bus's frames cannot carry (trigger.hold = first or predicted): the codec and
+/// ConfigError when cfg asks for what the bus's frames cannot carry (svfc::config::check_bus_carries: the
+/// first-order hold, and the predicted hold beyond ACT_CRV's fields or with authentication): the codec and
 /// host-in-the-loop runners call it first.
-void check_bus_carries(const SimConfig& cfg);
+void check_bus_carries(const SimConfig& cfg, bool authenticated);
 
 /// The final window of the convergence figure: the last 10 s, or the last third of a shorter run.
 void set_final_window(SummaryBuilder& s, double duration_s);

@@ -361,4 +361,10 @@ struct FirmwareConfig {
 /// core::check() with its field mapped back to the key). Returns the first problem.
 [[nodiscard]] std::optional<Error> check(const FirmwareConfig& c);
 
+/// What the bus's frames can carry of a configuration that passed check(), for svfc and every svsim runner
+/// over a bus: trigger.hold = first needs a slope that no frame carries; predicted needs ACT_CRV, whose
+/// fields bound it (a travel within +-2.62143 rad, a span of at most 63 periods) and which has no
+/// authenticated layout (the 8 bytes leave no room for a MAC). Returns the first problem, naming the key.
+[[nodiscard]] std::optional<Error> check_bus_carries(const FirmwareConfig& c, bool authenticated);
+
 }  // namespace svfc::config

@@ -11,9 +11,9 @@
 // | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 4   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)           |
 // | 0x0A8       | ACT_CRV_CAV        | 8   | the predicted hold's command curve (trigger.hold = predicted):   |
 // | 0x0A9-0x0AC | ACT_CRV_FIN1..4    |     | age 16|6 unsigned (periods since the curve began, 0..63),         |
-// |             |                    |     | deflection_rad 22|19 (u0, LSB 1e-5 rad, +-2.62143 rad),           |
-// |             |                    |     | slope 41|12 (b, LSB 1e-2 rad/s, +-20.47 rad/s),                   |
-// |             |                    |     | curvature 53|11 (c, LSB 0.25 rad/s^2, +-255.75 rad/s^2)           |
+// |             |                    |     | deflection_rad 22|17 (u0, LSB 1e-5 rad, +-0.65535 rad),           |
+// |             |                    |     | delta_mid 39|12 (u(T/2) - u0, LSB 1e-4 rad, +-0.2047 rad),        |
+// |             |                    |     | delta_end 51|13 (u(T) - u0, LSB 1e-4 rad, +-0.4095 rad)           |
 // | 0x0B0       | ACT_FB_CAV         | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad (measured)   |
 // | 0x0B1-0x0B4 | ACT_FB_FIN1..4     | 5   | deflection_rad (the fin's measured deflection)                  |
 // | 0x110       | SENS_ATTITUDE      | 8   | phi 16|20, theta 36|20, LSB 1e-5 rad, +-5.24287 rad;            |
@@ -32,16 +32,18 @@
 // each actuator node at its own rate, optional) flag bit 4: the actuator is at its travel stop; bit 5: the
 // node has gone to neutral after its command timeout (it holds no command from the firmware).
 // ACT_CRV carries what the actuator follows until its next frame under the predicted hold (docs/model.md
-// 4.12): u(t) = u0 + b s + c s^2 within travel, s = min((age + periods since the frame arrived) dt, span),
-// with dt and the span (trigger.hold_span_s, at most 63 periods) configured on both sides; a keepalive or a
-// frame retried after a missed deadline repeats the same curve with its age, so it lands where the first
-// would have been. Under that hold every frame to an actuator is an ACT_CRV (its alive counter runs on the
-// ACT_CRV ID); its deflection field is 19 bits because the curve needs the room (a travel beyond 2.62 rad is
-// refused with that hold).
-// The feedback IDs sit between the commands and the sensors: a command always wins arbitration, and a
-// deflection sampled with a sensor sample leaves before it, so a receiver has it when the sample completes.
-// Why this packing (docs/traffic.md): the attitude LSB feeds the trigger through S = e2 + P e1 (chi2 P =
-// 30000 1/s^2 on roll), so the angles need 1e-5 rad (at 1e-4 rad the bus raised paper-4.1's trigger ratio
+// 4.12): the quadratic through u0, u0 + delta_mid at T/2 and u0 + delta_end at T, i.e. u = u0 + b s + c s^2
+// with b = (4 delta_mid - delta_end) / T and c = 2 (delta_end - 2 delta_mid) / T^2, within travel, s =
+// min((age + periods since the frame arrived) dt, T); dt and the span T (trigger.hold_span_s, at most 63
+// periods) are configured on both sides. Points rather than coefficients: at 1e-4 rad the curve's error stays
+// within 1e-4 rad over the span, which a slope and a curvature in the same 25 bits do not reach. A keepalive or
+// a frame retried after a missed deadline repeats the same curve with its age, so it lands where the first
+// would have been. Under that hold every frame to an actuator is an ACT_CRV (an actuator has one alive-counter
+// sequence, whichever of its two IDs a frame uses); its deflection field is 17 bits because the curve needs the room (a
+// travel beyond 0.655 rad is refused with that hold). The feedback IDs sit between the commands and the sensors: a
+// command always wins arbitration, and a deflection sampled with a sensor sample leaves before it, so a receiver has it
+// when the sample completes. Why this packing (docs/traffic.md): the attitude LSB feeds the trigger through S = e2 + P
+// e1 (chi2 P = 30000 1/s^2 on roll), so the angles need 1e-5 rad (at 1e-4 rad the bus raised paper-4.1's trigger ratio
 // from 39.12 % to 58.04 %); the rates' 1 mrad/s does not (chi2 + P = 370 1/s). Three classic frames hold 144
 // bits: 3 x 20 (angles) + 3 x 16 (rates) + 2 x 14 (v, w) + 8 (sequence) = 144. psi therefore travels with
 // the velocities. The commands' LSB feeds the trigger too (through the plant: 1 mrad of fin is a sizeable
@@ -86,9 +88,9 @@ inline constexpr unsigned kAttitudeBits = 20;
 inline constexpr unsigned kRateBits = 16;
 inline constexpr unsigned kVelocityBits = 14;
 inline constexpr unsigned kSampleSeqBits = 8;
-/// ACT_CRV's fields (from bit 16, back to back: 6 + 19 + 12 + 11 = 48).
-inline constexpr unsigned kCurveAgeBits = 6, kCurveDeflectionBits = 19, kCurveSlopeBits = 12, kCurveCurvatureBits = 11;
-inline constexpr double kCurveSlopeLsbRadS = 1e-2, kCurveCurvatureLsbRadS2 = 0.25;
+/// ACT_CRV's fields (from bit 16, back to back: 6 + 17 + 12 + 13 = 48).
+inline constexpr unsigned kCurveAgeBits = 6, kCurveDeflectionBits = 17, kCurveMidBits = 12, kCurveEndBits = 13;
+inline constexpr double kCurvePointLsbRad = 1e-4;  ///< delta_mid and delta_end
 inline constexpr std::uint8_t kCurveMaxAge = (1U << kCurveAgeBits) - 1U;
 /// The raw value "not available" of a 16-bit field (every signed field: -2^(width-1)).
 inline constexpr std::int16_t kRawNotAvailable = -32768;
@@ -106,7 +108,7 @@ inline constexpr std::uint8_t kFlagTimedOut = 0x2;   ///< Actuator feedback: gon
 static_assert(kActuatorBaseId + kActuatorCount - 1 < kCurveBaseId &&
                   kCurveBaseId + kActuatorCount - 1 < kFeedbackBaseId,
               "commands and curves must win arbitration");
-static_assert(16 + kCurveAgeBits + kCurveDeflectionBits + kCurveSlopeBits + kCurveCurvatureBits == 8U * kCurveLen,
+static_assert(16 + kCurveAgeBits + kCurveDeflectionBits + kCurveMidBits + kCurveEndBits == 8U * kCurveLen,
               "ACT_CRV full");
 static_assert(kFeedbackBaseId + kActuatorCount - 1 < kSensorAttitudeId, "feedback leaves before a sample");
 static_assert(kSensorSampleFdId > kSensorPsiVelocityId && kSensorSampleFdId < kFirmwareStatusId, "sample IDs together");
@@ -120,6 +122,14 @@ static_assert(kFirmwareStatusId <= kMaxStandardId, "11-bit IDs");
   return id >= kCurveBaseId && id < kCurveBaseId + kActuatorCount;
 }
 
+/// A command frame of either hold: ACT_CMD (zero-order) or ACT_CRV (the predicted hold's curve).
+[[nodiscard]] constexpr bool is_command_id(std::uint32_t id) noexcept { return is_actuator_id(id) || is_curve_id(id); }
+
+/// The actuator (0 cavitator, 1-4 fins) a command frame's ID addresses; only for is_command_id(id).
+[[nodiscard]] constexpr std::uint32_t command_index(std::uint32_t id) noexcept {
+  return is_curve_id(id) ? id - kCurveBaseId : id - kActuatorBaseId;
+}
+
 [[nodiscard]] constexpr bool is_feedback_id(std::uint32_t id) noexcept {
   return id >= kFeedbackBaseId && id < kFeedbackBaseId + kActuatorCount;
 }
@@ -130,13 +140,13 @@ struct ActuatorCommand {
   bool keepalive = false;
 };
 
-/// ACT_CRV_*: the predicted hold's curve u0 + b s + c s^2 (see the header), the values as the frame carries them.
+/// ACT_CRV_*: the predicted hold's curve through three points (see the header), as the frame carries them.
 struct ActuatorCurve {
-  std::uint8_t index = 0;         ///< 0 cavitator, 1..4 fins.
-  double deflection_rad = 0.0;    ///< u0
-  double slope_rad_s = 0.0;       ///< b
-  double curvature_rad_s2 = 0.0;  ///< c
-  std::uint8_t age_periods = 0;   ///< Periods since the curve began (a keepalive's or a retry's), <= 63.
+  std::uint8_t index = 0;        ///< 0 cavitator, 1..4 fins.
+  double deflection_rad = 0.0;   ///< u0
+  double delta_mid_rad = 0.0;    ///< u(T/2) - u0
+  double delta_end_rad = 0.0;    ///< u(T) - u0
+  std::uint8_t age_periods = 0;  ///< Periods since the curve began (a keepalive's or a retry's), <= 63.
   bool keepalive = false;
 };
 
@@ -208,9 +218,9 @@ inline constexpr std::uint8_t kNoFailedActuator = 0, kSeveralFailedActuators = 7
 // Encoders: fill `out` completely (ID, len, CRC, counter). Cost O(len). On failure nothing is written.
 /// invalid_argument when index > 4 or the value is not finite; out_of_range outside +-83.88607 rad (24 bits).
 [[nodiscard]] Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept;
-/// invalid_argument when index > 4, a value is not finite or the age is above 63; out_of_range when u0, b or c is
-/// outside its field (+-2.62143 rad, +-20.47 rad/s, +-255.75 rad/s^2): a curve never saturates, the caller
-/// bounds it first. Values round to the nearest LSB.
+/// invalid_argument when index > 4, a value is not finite or the age is above 63; out_of_range when u0 or a
+/// delta is outside its field (+-0.65535, +-0.2047, +-0.4095 rad): a curve never saturates, the caller bounds
+/// it first. Values round to the nearest LSB.
 [[nodiscard]] Status encode(const ActuatorCurve& m, std::uint8_t counter, CanFrame& out) noexcept;
 /// invalid_argument when index > 4 or not finite; a deflection outside +-83.88607 rad saturates (at_travel set).
 [[nodiscard]] Status encode(const ActuatorFeedback& m, std::uint8_t counter, CanFrame& out) noexcept;
