@@ -4,8 +4,8 @@
 # a one-table digest:
 #   the paper's scenarios with the paper's controller and ideal actuators (the reproduction), and
 #   pitch-sine and pitch-sine-dist with the flyable profile and the servo model (travel, slew, 20 ms lag),
-#   with ideal sensors and again with the mems sensor suite (sensor.preset=mems, declared to the firmware, and
-#   a 10 ms minimum inter-event time: docs/sensing.md),
+#   with ideal sensors and again with the mems sensor suite (sensor.preset=mems, declared to the firmware, with
+#   profiles/overlays/real-sensors.toml: docs/sensing.md; the periodic run holds each command, ACT_CMD),
 # each with and without the event trigger; paper-4.1 once more on a CAN FD bus (--can-fd), and both with
 # authenticated frames (--auth-key), with the bus loads of all four. Extra arguments go to every svsim hil call.
 set -euo pipefail
@@ -16,13 +16,16 @@ cases=("paper paper-4.1" "paper paper-4.2-case1" "paper paper-4.2-case2" "flyabl
 for c in "${cases[@]}"; do
   read -r profile scenario <<<"$c"
   model=(); [ "$profile" = flyable ] && model=(--profile flyable --actuator servo)
-  [ "$profile" = flyable+mems ] && model=(--profile flyable --actuator servo --set sensor.preset=mems
-                                          --set trigger.min_interval_s=0.01)
+  [ "$profile" = flyable+mems ] && model=(--profile flyable --actuator servo
+                                          --config profiles/overlays/real-sensors.toml --set sensor.preset=mems)
   for mode in trigger no-trigger; do
     dir=out/hil-$scenario; flags=()
     [ "$profile" = flyable ] && dir=out/hil-flyable-$scenario
     [ "$profile" = flyable+mems ] && dir=out/hil-flyable-mems-$scenario
-    if [ "$mode" = no-trigger ]; then dir=$dir-no-trigger; flags=(--no-trigger); fi
+    if [ "$mode" = no-trigger ]; then
+      dir=$dir-no-trigger; flags=(--no-trigger)
+      [ "$profile" = flyable+mems ] && flags+=(--set trigger.hold=zero)
+    fi
     echo "=== $scenario, $profile profile ($mode): svfc and svsim over vcan0, lockstep"
     "$svsim" hil --scenario "$scenario" "${model[@]}" "${flags[@]}" --out-dir "$dir" "$@"
   done
@@ -71,5 +74,6 @@ for d in ("out/hil-paper-4.1-auth", "out/hil-paper-4.1-can-fd-auth"):
         d.split("/")[-1], a["verified"], a["rejected_total"], s["rms_error_after_1s"] == p["rms_error_after_1s"]))
 print("psi gov: yaw error against the governed (flyable) yaw reference the controller follows (docs/flight.md);")
 print("the paper's controller follows the scenario's reference itself, so there the two columns agree.")
-print("flyable+mems: the mems sensor suite, declared to the firmware, 10 ms minimum inter-event time (docs/sensing.md).")
+print("flyable+mems: the mems sensor suite, declared to the firmware, with profiles/overlays/real-sensors.toml (the")
+print("predicted hold, ACT_CRV; docs/sensing.md); its periodic baseline holds each command (ACT_CMD).")
 PY

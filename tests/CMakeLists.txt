@@ -112,7 +112,7 @@ svfc_test(hal_socketcan_unit_tests LABEL unit
 svfc_test(hil_tests LABEL hil
   SOURCES sim_host/hil_test.cpp hal/socketcan_test.cpp
   LIBS svsim_app svfc_hal_socketcan svfc_can_protocol)
-target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>")
+target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>" SVFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(hil_tests svfc)
 
 svfc_test(firmware_app_tests LABEL unit

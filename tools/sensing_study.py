@@ -13,6 +13,7 @@ bus, identical to lockstep over vcan) and writes:
   IMG/sensing_pareto.png    actuator frames against roll/pitch RMS, per sensor preset
   IMG/sensing_goal.png      frames and RMS per scenario under the mems preset (default IMG = docs/img/sensing)
   IMG/sensing_hold.png      the trigger ratio per scenario under the three holds (mems)
+  IMG/sensing_overlay.png   frames and RMS of 100 seeds per scenario with profiles/overlays/real-sensors.toml
 Progress goes to stderr as a bar with the rate and the time left.
 Only /usr/bin/python3 with Debian's python3-matplotlib.
 """
@@ -132,12 +133,12 @@ def median(v):
     return (v[len(v) // 2] + v[(len(v) - 1) // 2]) / 2
 
 
-def seeded_sweep(svsim, path, args, jobs):
-    """svsim sweep ARGS over sensor.seed = 1..20 into path; returns (all rows, the ok rows, their sorted
+def seeded_sweep(svsim, path, args, jobs, n=20):
+    """svsim sweep ARGS over sensor.seed = 1..n into path; returns (all rows, the ok rows, their sorted
     max(roll, pitch) RMS in deg)."""
     if os.path.exists(path):
         os.remove(path)
-    subprocess.run([svsim, "sweep", *args, "--grid", "sensor.seed=" + ",".join(str(i) for i in range(1, 21)),
+    subprocess.run([svsim, "sweep", *args, "--grid", "sensor.seed=1:%d:%d" % (n, n),
                     "--out", path, "--quiet", "--jobs", str(jobs)], check=True, capture_output=True)
     with open(path) as f:
         rows = list(csv.DictReader(f))
@@ -382,6 +383,45 @@ def over_the_bus(svsim, out_dir, md, prog):
               "trigger.min_interval_s=0.01 [--set trigger.hold=predicted [--set node.keepalive_ms=100]]`.\n")
 
 
+OVERLAY = ["--config", "profiles/overlays/real-sensors.toml"]
+OVERLAY_SEEDS = 100
+
+
+def overlay(svsim, out_dir, md, jobs, prog):
+    """Table R: the real-sensors overlay over the bus, OVERLAY_SEEDS sensor seeds per scenario; returns the ok
+    rows per scenario (for the figure)."""
+    md.append("## Table R: the real-sensors configuration over the bus, %d sensor seeds per scenario\n" % OVERLAY_SEEDS)
+    md.append("The flyable profile with `profiles/overlays/real-sensors.toml` (10 ms minimum inter-event time, the "
+              "predicted hold over 60 ms as ACT_CRV, 100 ms keepalive, a_et 0.05) under mems, `--codec` (the frames "
+              "that go on the bus, identical to lockstep over vcan), seeds 1 to %d. Frames: actuator frames, "
+              "keepalives included, in %% of the periodic baseline; RMS: the larger of roll and pitch after 1 s, deg; "
+              "travel: the largest applied deflection over travel; slew: the largest share of steps at the slew "
+              "limit:\n" % OVERLAY_SEEDS)
+    md.append("| scenario | runs ok | frames median / max | keepalives max | RMS median / max, deg | travel max | "
+              "slew max | diverged |")
+    md.append("|---|---|---|---|---|---|---|---|")
+    per = {}
+    for sc in SCENARIOS:
+        rows, ok, rms = seeded_sweep(svsim, os.path.join(out_dir, "overlay_%s.csv" % sc),
+                                     ["--scenario", sc, *BASE, "--codec", *OVERLAY, "--set", "sensor.preset=mems"],
+                                     jobs, OVERLAY_SEEDS)
+        prog.step()
+        per[sc] = ok
+        if not ok:
+            md.append("| %s | 0 | - | - | - | - | - | %d |" % (sc, len(rows)))
+            continue
+        fr = sorted(float(r["actuator_frames_percent"]) for r in ok)
+        md.append("| %s | %d | %.2f / %.2f %% | %d | %.4f / %.4f | %.2f | %.1f %% | %d |" % (
+            sc, len(ok), median(fr), fr[-1], max(int(r["keepalive_frames"]) for r in ok), median(rms), rms[-1],
+            max(float(r["peak_over_travel_max"]) for r in ok), 100 * max(float(r["time_slew_limited_max"]) for r in ok),
+            len(rows) - len(ok)))
+    md.append("")
+    md.append("Command: `svsim sweep --scenario S --profile flyable --actuator servo --codec --config "
+              "profiles/overlays/real-sensors.toml --set sensor.preset=mems --grid sensor.seed=1:%d:%d --out "
+              "overlay_S.csv`.\n" % (OVERLAY_SEEDS, OVERLAY_SEEDS))
+    return per
+
+
 def bandwidth(svsim, out_dir, md, prog):
     md.append("## Table B: loop bandwidth, lag compensation and keepalive\n")
     md.append("mems, recommended settings, `--codec`, all seven scenarios; the largest frames and the largest "
@@ -471,6 +511,31 @@ def plots(curves, rows, ratios, img_dir):
     plt.close(fig)
 
 
+def overlay_plot(per, img_dir):
+    os.makedirs(img_dir, exist_ok=True)
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4.2))
+    names = [sc for sc in SCENARIOS if per.get(sc)]
+    fr = [[float(r["actuator_frames_percent"]) for r in per[sc]] for sc in names]
+    rm = [[max(float(r["rms_phi_deg"]), float(r["rms_theta_deg"])) for r in per[sc]] for sc in names]
+    a0.boxplot(fr, labels=names, whis=(0, 100))
+    a0.axhline(3.0, color="tab:red", ls="--", lw=1, label="goal: 3 % of periodic")
+    a0.set_ylabel("actuator frames, % of periodic (keepalives included)")
+    a0.set_ylim(0, 4)
+    a0.legend(loc="lower right")
+    a1.boxplot(rm, labels=names, whis=(0, 100))
+    a1.axhline(0.02, color="tab:red", ls="--", lw=1, label="goal: 0.02 deg")
+    a1.set_ylabel("RMS after 1 s, deg (larger of roll, pitch)")
+    a1.legend(loc="upper left")
+    for a in (a0, a1):
+        a.tick_params(axis="x", rotation=35)
+        a.grid(axis="y", alpha=0.3)
+    fig.suptitle("flyable + real-sensors overlay, mems, over the bus: %d sensor seeds per scenario (whiskers: min/max)"
+                 % OVERLAY_SEEDS, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(img_dir, "sensing_overlay.png"), dpi=110)
+    plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--svsim", default="build/host-release/sim_host/svsim")
@@ -486,7 +551,7 @@ def main():
     md = ["# The event trigger with real sensors: results\n",
           "Generated by `/usr/bin/python3 tools/sensing_study.py`; svsim at %s.\n" % a.svsim]
     total = 4 * len(SCENARIOS) + len(SCENARIOS) + 3 + 5 + 6 * len(SCENARIOS) + 5 * len(SCENARIOS) + len(SCENARIOS) + 3 * len(SCENARIOS) \
-        + 12 * len(SCENARIOS)
+        + 12 * len(SCENARIOS) + len(SCENARIOS)
     prog = Progress(total, "sensing study")
     rows = goal_table(a.svsim, a.out_dir, md, prog)
     seeds(a.svsim, a.out_dir, md, a.jobs, prog)
@@ -495,8 +560,10 @@ def main():
     paper_under_noise(a.svsim, a.out_dir, md, prog)
     ratios = holds(a.svsim, a.out_dir, md, a.jobs, prog)
     over_the_bus(a.svsim, a.out_dir, md, prog)
+    per = overlay(a.svsim, a.out_dir, md, a.jobs, prog)
     bandwidth(a.svsim, a.out_dir, md, prog)
     plots(curves, rows, ratios, a.img_dir)
+    overlay_plot(per, a.img_dir)
     with open(os.path.join(a.out_dir, "results.md"), "w") as f:
         f.write("\n".join(md) + "\n")
     print("wrote %s and %s/sensing_*.png" % (os.path.join(a.out_dir, "results.md"), a.img_dir))

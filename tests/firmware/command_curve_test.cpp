@@ -89,6 +89,11 @@ TEST(CommandCurve, StaysWithinTravelAndHoldsItsEndAfterTheSpan) {
   EXPECT_DOUBLE_EQ(u(4), 0.436);
 }
 
+// ACT_CRV's grids (hal/can/protocol.hpp): 12- and 13-bit fields, largest raw magnitudes 2^11 - 1 = 2047 and
+// 2^12 - 1 = 4095, at 1e-4 rad (coarse) and 2.5e-5 rad (fine).
+constexpr CurveGrid kCoarse{1e-4, 2047, 4095};
+constexpr CurveGrid kFine{2.5e-5, 2047, 4095};
+
 TEST(QuantiseCurve, TheCurveThroughItsGridPointsKeepsTheSlewLimit) {
   // On the grid already (T = 40 ms, b = 1 rad/s, c = 10 rad/s^2: mid = 0.02 + 0.004 = 0.024 rad, end = 0.04 +
   // 0.016 = 0.056 rad, whole multiples of 1e-4): the same curve comes back.
@@ -98,7 +103,7 @@ TEST(QuantiseCurve, TheCurveThroughItsGridPointsKeepsTheSlewLimit) {
   in.curvature_rad_s2.setConstant(10.0);
   const Vec5<double> slew = Vec5<double>::Constant(10.5e-3);  // 10.5 rad/s at 1 ms
   Vec5<double> mid, end;
-  CommandCurve<double> q = quantise_curve(in, 1e-4, 0.2047, 0.4095, slew, 1e-3, mid, end);
+  CommandCurve<double> q = quantise_curve(in, kCoarse, kCoarse, slew, 1e-3, mid, end);
   EXPECT_NEAR(mid(0), 0.024, 1e-15);
   EXPECT_NEAR(end(0), 0.056, 1e-15);
   EXPECT_NEAR(q.slope_rad_s(0), 1.0, 1e-12);
@@ -112,7 +117,7 @@ TEST(QuantiseCurve, TheCurveThroughItsGridPointsKeepsTheSlewLimit) {
     const double b = rate(rng), b_end = rate(rng);
     in.slope_rad_s.setConstant(b);
     in.curvature_rad_s2.setConstant((b_end - b) / (2.0 * in.span_s));
-    q = quantise_curve(in, 1e-4, 0.2047, 0.4095, slew, 1e-3, mid, end);
+    q = quantise_curve(in, kCoarse, kCoarse, slew, 1e-3, mid, end);
     const double m = b * 0.02 + in.curvature_rad_s2(0) * 0.0004, e = b * 0.04 + in.curvature_rad_s2(0) * 0.0016;
     ASSERT_NEAR(mid(0) / 1e-4, std::nearbyint(mid(0) / 1e-4), 1e-6) << n;
     ASSERT_NEAR(end(0) / 1e-4, std::nearbyint(end(0) / 1e-4), 1e-6) << n;
@@ -126,6 +131,54 @@ TEST(QuantiseCurve, TheCurveThroughItsGridPointsKeepsTheSlewLimit) {
     ASSERT_LE(std::abs(b_q), 10.5 * (1 + 1e-9)) << n;
     ASSERT_LE(std::abs(end_rate), 10.5 * (1 + 1e-9)) << n;
   }
+}
+
+TEST(QuantiseCurve, PointsThatFitTheFineGridGoThereTheOthersToTheCoarseOne) {
+  const Vec5<double> slew = Vec5<double>::Constant(10.5e-3);
+  Vec5<double> mid, end;
+  CommandCurve<double> in;
+  in.span_s = 0.04;
+  // A line at 0.5 rad/s: mid = 0.01 rad, end = 0.02 rad, both inside the fine fields (0.051175, 0.102375 rad)
+  // and whole multiples of 2.5e-5 (400 and 800 LSB).
+  in.slope_rad_s.setConstant(0.5);
+  in.curvature_rad_s2.setZero();
+  (void)quantise_curve(in, kFine, kCoarse, slew, 1e-3, mid, end);
+  EXPECT_NEAR(mid(0), 0.01, 1e-15);
+  EXPECT_NEAR(end(0), 0.02, 1e-15);
+  // A line at 5 rad/s: end = 0.2 rad, beyond the fine field: the coarse grid (2000 LSB of 1e-4).
+  in.slope_rad_s.setConstant(5.0);
+  (void)quantise_curve(in, kFine, kCoarse, slew, 1e-3, mid, end);
+  EXPECT_NEAR(end(0), 0.2, 1e-15);
+  EXPECT_NEAR(mid(0), 0.1, 1e-15);
+  // Random curves inside the slew region: on the fine grid within 1.5 of its LSB when both exact points round
+  // into its fields, else on the coarse grid within 1.5 of that LSB.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> rate(-10.5, 10.5), small(-3.0, 3.0);
+  int fine = 0, coarse = 0;
+  for (int n = 0; n < 20000; ++n) {
+    const double b = n % 2 ? rate(rng) : small(rng), b_end = n % 2 ? rate(rng) : small(rng);
+    in.slope_rad_s.setConstant(b);
+    in.curvature_rad_s2.setConstant((b_end - b) / (2.0 * in.span_s));
+    (void)quantise_curve(in, kFine, kCoarse, slew, 1e-3, mid, end);
+    const double m = b * 0.02 + in.curvature_rad_s2(0) * 0.0004, e = b * 0.04 + in.curvature_rad_s2(0) * 0.0016;
+    const bool fits = std::abs(std::nearbyint(m / 2.5e-5)) <= 2047 && std::abs(std::nearbyint(e / 2.5e-5)) <= 4095;
+    const double lsb = fits ? 2.5e-5 : 1e-4;
+    (fits ? fine : coarse)++;
+    if (fits || std::abs(mid(0)) > 0.051175 || std::abs(end(0)) > 0.102375) {
+      ASSERT_NEAR(mid(0) / lsb, std::nearbyint(mid(0) / lsb), 1e-6) << n;
+      ASSERT_NEAR(end(0) / lsb, std::nearbyint(end(0) / lsb), 1e-6) << n;
+    } else {
+      // A coarse pair inside the fine fields is expressed on the fine grid: the value the frame decodes to.
+      ASSERT_EQ(mid(0), std::nearbyint(mid(0) / 2.5e-5) * 2.5e-5) << n;
+      ASSERT_EQ(end(0), std::nearbyint(end(0) / 2.5e-5) * 2.5e-5) << n;
+    }
+    if (std::abs(m) < 0.2046 && std::abs(e) < 0.4094) {
+      ASSERT_LE(std::abs(mid(0) - m), 1.5 * lsb + 1e-12) << n;
+      ASSERT_LE(std::abs(end(0) - e), 1.5 * lsb + 1e-12) << n;
+    }
+  }
+  EXPECT_GT(fine, 1000);
+  EXPECT_GT(coarse, 1000);
 }
 
 /// A controller of the flyable kind: boundary-layer law at P = chi2 = 30/40/40, constrained allocation, the

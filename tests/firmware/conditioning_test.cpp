@@ -137,10 +137,9 @@ TEST(CommandTrigger, TheMinimumInterEventTimeHoldsUnderNoise) {
   EXPECT_EQ(min_gap, 7);
 }
 
-TEST(CommandTrigger, ThresholdsRiseToTheNoiseFloorByTheStatedRule) {
-  // The flyable law's slopes at zero error: P = chi2 = 40, chi3 = 0.05 over a boundary layer of 0.01, chi1 = 0,
-  // no event gain, lag 20 ms compensated to 10 ms (lead 2). With only rate noise left (sigma_rate) the pitch
-  // floor is lead (P + chi2 + chi3 / boundary) sigma_rate = 2 x 85 sigma_rate.
+/// The flyable law at zero error: P = chi2 = 40, chi3 = 0.05 over a boundary layer of 0.01, chi1 = 0, no event
+/// gain, lag 20 ms compensated to 10 ms (lead 2): d tau / d e2 = 85, d tau / d e1 = 40 x 45 = 1800.
+ControllerConfig flyable_law_config() {
   ControllerConfig c = effect_trigger_config();
   c.p = {40.0, 40.0, 40.0};
   c.chi2 = {40.0, 40.0, 40.0};
@@ -152,6 +151,13 @@ TEST(CommandTrigger, ThresholdsRiseToTheNoiseFloorByTheStatedRule) {
   c.limits.lag_s = {0.02, 0.02, 0.02, 0.02, 0.02};
   c.lag_target_s = 0.01;
   c.g_effect = {0.5, 0.05, 0.05, 0.05};
+  return c;
+}
+
+TEST(CommandTrigger, ThresholdsRiseToTheNoiseFloorByTheStatedRule) {
+  // flyable_law_config(): with only rate noise left (sigma_rate) the pitch floor is lead (P + chi2 + chi3 /
+  // boundary) sigma_rate = 2 x 85 sigma_rate.
+  ControllerConfig c = flyable_law_config();
   ConditioningGains g;
   g.rate_sigma = {1e-3, 1e-3, 1e-3};
   const std::array<double, 4> floor = noise_floor(c, g);
@@ -168,6 +174,106 @@ TEST(CommandTrigger, ThresholdsRiseToTheNoiseFloorByTheStatedRule) {
   EXPECT_EQ(t.effect_thresholds()[0], std::max(0.5, 3.0 * f[0]));
   EXPECT_EQ(t.effect_thresholds()[1], 3.0 * f[1]);
   EXPECT_GT(t.effect_thresholds()[1], 0.05);
+}
+
+/// flyable_law_config() with both governors on (20 ms rate filter), V = 75 m/s, dt = 1 ms.
+ControllerConfig governed_config() {
+  ControllerConfig c = flyable_law_config();
+  c.governor.pitch = c.governor.yaw = true;
+  c.governor.filter_s = 0.02;
+  c.vehicle.speed_m_s = 75.0;
+  c.dt_s = 1e-3;
+  return c;
+}
+
+TEST(GovernedNoise, UnfilteredVelocityNoiseByHand) {
+  // K = 1 (the velocity taken as it comes): the path angle's noise is sigma_y / V; its rate, alpha / dt x the
+  // first-order filter of the difference, has the impulse response alpha / dt x {1, -alpha (1 - alpha)^(n-1)},
+  // whose squares sum to (alpha / dt)^2 (1 + alpha^2 / (1 - (1 - alpha)^2)) = (alpha / dt)^2 2 / (2 - alpha).
+  // alpha = 1 / 21 at dt = 1 ms, filter 20 ms.
+  ControllerConfig c = governed_config();
+  c.sensing.velocity_noise_m_s = 0.01;
+  ConditioningGains g;
+  g.k_velocity = 1.0;
+  const double alpha = 1.0 / 21.0, sigma_angle = 0.01 / 75.0;
+  const double sigma_rate = sigma_angle * alpha / 1e-3 * std::sqrt(2.0 / (2.0 - alpha));
+  const double want = 2.0 * std::hypot(1800.0 * sigma_angle, 85.0 * sigma_rate);
+  const std::array<double, 4> got = governed_noise(c, g);
+  EXPECT_NEAR(got[1], want, 1e-9 * want);
+  EXPECT_NEAR(got[2], want, 1e-9 * want);
+  EXPECT_EQ(got[0], 0.0) << "roll has no governor";
+  EXPECT_EQ(got[3], 0.0);
+  // An axis without its governor, or no velocity noise: nothing.
+  c.governor.pitch = false;
+  EXPECT_EQ(governed_noise(c, g)[1], 0.0);
+  EXPECT_NEAR(governed_noise(c, g)[2], want, 1e-9 * want);
+  c.sensing.velocity_noise_m_s = 0.0;
+  EXPECT_EQ(governed_noise(c, g)[2], 0.0);
+}
+
+TEST(GovernedNoise, IsWhatTheFilteredChainDoesToWhiteNoise) {
+  // Monte Carlo of the chain itself: white velocity noise through the conditioning's filter of gain K, over V,
+  // its difference over dt through the governor's filter; the sample standard deviations of angle and rate
+  // through the law's slopes (x lead 2) against the rule. 400 000 samples: the standard error of a standard
+  // deviation is about 1 / sqrt(2 N_eff), under 0.5 % for the correlated rate; tolerance 3 %.
+  ControllerConfig c = governed_config();
+  c.sensing.velocity_noise_m_s = 0.01;
+  c.sensing.model_velocity_error_m_s2 = 2.0;
+  const ConditioningGains g = conditioning_gains(c.sensing, c.dt_s);
+  ASSERT_GT(g.k_velocity, 0.05);
+  ASSERT_LT(g.k_velocity, 0.5);
+  const double k = g.k_velocity, alpha = 1.0 / 21.0;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0.0, 0.01);
+  double v = 0.0, angle_prev = 0.0, rate = 0.0, sa = 0.0, sr = 0.0;
+  const int warm = 5000, count = 400000;
+  for (int i = 0; i < warm + count; ++i) {
+    v += k * (n(rng) - v);
+    const double angle = v / 75.0;
+    rate += alpha * ((angle - angle_prev) / 1e-3 - rate);
+    angle_prev = angle;
+    if (i >= warm) {
+      sa += angle * angle;
+      sr += rate * rate;
+    }
+  }
+  const double sigma_angle = std::sqrt(sa / count), sigma_rate = std::sqrt(sr / count);
+  const double want = 2.0 * std::hypot(1800.0 * sigma_angle, 85.0 * sigma_rate);
+  EXPECT_NEAR(governed_noise(c, g)[2], want, 0.03 * want);
+}
+
+TEST(GovernedNoise, TheThresholdFollowsTheGovernorsSlope) {
+  // kappa = 5 on a declared mems-like sensor: the pitch and yaw thresholds are max(g, 5 sqrt(floor^2 + ((1 - s)
+  // governed)^2)) with the governor's slope s: the exact zone's at s = 1, the saturated one at s = 0, between
+  // them at s = 0.5; roll and heave never move.
+  ControllerConfig c = governed_config();
+  c.sensing.velocity_noise_m_s = 0.01;
+  c.sensing.rate_noise_rad_s = {2e-3, 2e-3, 2e-3};
+  c.sensing.trigger_sigmas = 5.0;
+  c.g_effect = {0.5, 0.05, 0.05, 0.05};
+  const ConditioningGains g = conditioning_gains(c.sensing, c.dt_s);
+  const std::array<double, 4> floor = noise_floor(c, g), gov = governed_noise(c, g);
+  ASSERT_GT(gov[2], 0.0);
+  CommandTrigger<double> t(c, effectiveness_matrix(c.vehicle));
+  const auto at = [&](std::size_t i, double s) {
+    return std::max(c.g_effect[i], 5.0 * std::hypot(floor[i], (1.0 - s) * gov[i]));
+  };
+  t.governed(1.0, 1.0);
+  EXPECT_NEAR(t.thresholds_now()(1), at(1, 1.0), 1e-12);
+  EXPECT_NEAR(t.thresholds_now()(2), t.effect_thresholds()[2], 1e-12);
+  t.governed(0.5, 0.0);
+  EXPECT_NEAR(t.thresholds_now()(1), at(1, 0.5), 1e-12);
+  EXPECT_NEAR(t.thresholds_now()(2), at(2, 0.0), 1e-12);
+  EXPECT_NEAR(t.thresholds_now()(2), t.governed_effect_thresholds()[2], 1e-12);
+  EXPECT_NEAR(t.thresholds_now()(0), at(0, 1.0), 1e-12);
+  EXPECT_NEAR(t.thresholds_now()(3), std::max(0.05, 5.0 * floor[3]), 1e-12);
+  EXPECT_GT(t.thresholds_now()(2), 1.5 * t.effect_thresholds()[2]) << "the governor's path is the larger share";
+  // Ideal sensors: governed() changes nothing.
+  ControllerConfig ideal = governed_config();
+  ideal.g_effect = {0.5, 0.05, 0.05, 0.05};
+  CommandTrigger<double> u(ideal, effectiveness_matrix(ideal.vehicle));
+  u.governed(0.0, 0.0);
+  EXPECT_EQ(u.thresholds_now()(2), 0.05);
 }
 
 }  // namespace

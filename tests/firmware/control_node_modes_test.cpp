@@ -674,6 +674,15 @@ TEST(ControlNodeCurves, AnEventSendsCurvesAndKeepalivesRepeatThemWithTheirAge) {
       EXPECT_EQ(cv.keepalive, k != 0);
       if (k == 0) {
         first[cv.index] = cv;
+        // What the controller holds in force is what the actuator follows: the curve through the decoded
+        // points (the protocol's coefficients), on the fine grid when the points fit it.
+        const core::CommandCurve<double>& held = node.controller().curve();
+        const can::CurveCoefficients want = can::coefficients(cv, cfg.hold_span_s);
+        EXPECT_NEAR(held.u0_rad(cv.index), cv.deflection_rad, 0.5 * can::kDeflectionLsbRad + 1e-15);
+        EXPECT_NEAR(held.slope_rad_s(cv.index), want.slope_rad_s, 1e-12);
+        EXPECT_NEAR(held.curvature_rad_s2(cv.index), want.curvature_rad_s2, 1e-9);
+        EXPECT_EQ((f.data[1] >> 4U & can::kFlagFinePoints) != 0,
+                  std::abs(cv.delta_mid_rad) <= 0.051175 && std::abs(cv.delta_end_rad) <= 0.102375);
       } else {
         EXPECT_EQ(cv.deflection_rad, first[cv.index].deflection_rad) << k;
         EXPECT_EQ(cv.delta_mid_rad, first[cv.index].delta_mid_rad) << k;

@@ -17,6 +17,7 @@
 //             resyncs() counts exactly the commits of such jumps.
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "fuzz_support.hpp"
@@ -89,8 +90,9 @@ constexpr RefField kRefPsiVelocity[3] = {{16, 20, 1e-5}, {36, 14, 1e-2}, {50, 14
 constexpr RefField kRefSampleFd[8] = {{16, 20, 1e-5}, {36, 20, 1e-5},  {56, 20, 1e-5},  {76, 16, 1e-3},
                                       {92, 16, 1e-3}, {108, 16, 1e-3}, {124, 14, 1e-2}, {138, 14, 1e-2}};
 /// ACT_CRV (0x0A8-0x0AC, 8 bytes): age 16|6 unsigned, then u0 22|17 (1e-5 rad), delta_mid 39|12 and delta_end
-/// 51|13 (1e-4 rad).
+/// 51|13 (1e-4 rad; 2.5e-5 rad with flag bit 5 of byte 1, the fine grid).
 constexpr RefField kRefCurve[3] = {{22, 17, 1e-5}, {39, 12, 1e-4}, {51, 13, 1e-4}};
+constexpr RefField kRefCurveFine[2] = {{39, 12, 2.5e-5}, {51, 13, 2.5e-5}};
 constexpr std::uint32_t kRefSampleFdId = 0x113;
 constexpr std::uint8_t kRefSampleFdLen = 20;
 
@@ -167,7 +169,9 @@ void decode_all(const CanFrame& f) {
     can::ActuatorCurve m = sentinel;
     std::uint8_t ctr = kSentinelCounter;
     const Status s = can::decode(f, m, ctr);
-    Status e = expected_header(f, f.id >= 0x0A8 && f.id <= 0x0AC, 8, can::kFlagKeepalive);
+    Status e = expected_header(f, f.id >= 0x0A8 && f.id <= 0x0AC, 8, 0x1U | 0x2U);
+    const bool fine = (f.data[1] & 0x20U) != 0;
+    const RefField points[2] = {fine ? kRefCurveFine[0] : kRefCurve[1], fine ? kRefCurveFine[1] : kRefCurve[2]};
     for (const RefField& d : kRefCurve) {
       if (e == Status::ok && field_at(f, d) == not_available(d)) e = Status::value_not_available;
     }
@@ -179,14 +183,28 @@ void decode_all(const CanFrame& f) {
     } else {
       ++accepted;
       FUZZ_CHECK(m.index == f.id - 0x0A8U, what);
+      const std::int64_t raw_mid = field_at(f, points[0]), raw_end = field_at(f, points[1]);
       FUZZ_CHECK(m.deflection_rad == static_cast<double>(field_at(f, kRefCurve[0])) * kRefCurve[0].lsb &&
-                     m.delta_mid_rad == static_cast<double>(field_at(f, kRefCurve[1])) * kRefCurve[1].lsb &&
-                     m.delta_end_rad == static_cast<double>(field_at(f, kRefCurve[2])) * kRefCurve[2].lsb,
+                     m.delta_mid_rad == static_cast<double>(raw_mid) * points[0].lsb &&
+                     m.delta_end_rad == static_cast<double>(raw_end) * points[1].lsb,
                  what);
       FUZZ_CHECK(m.age_periods == (f.data[2] & 0x3FU) && m.keepalive == flag_of(f) && ctr == counter_of(f), what);
       CanFrame g;
       FUZZ_CHECK(can::encode(m, ctr, g) == Status::ok, "an accepted curve does not encode again: " + what);
-      FUZZ_CHECK(same_frame(f, g), "re-encoding an accepted curve changes it: " + what + " -> " + describe(g));
+      // The encoder puts the points on the fine grid whenever they fit it (4 x the coarse raw value within the
+      // fields); a coarse frame of such points is another sender's valid choice, re-encoded on the fine grid to
+      // the same values.
+      const bool canonical = fine || std::llabs(4 * raw_mid) > 2047 || std::llabs(4 * raw_end) > 4095;
+      if (canonical) {
+        FUZZ_CHECK(same_frame(f, g), "re-encoding an accepted curve changes it: " + what + " -> " + describe(g));
+      } else {
+        can::ActuatorCurve again;
+        std::uint8_t c2 = 0;
+        FUZZ_CHECK((g.data[1] & 0x20U) != 0 && can::decode(g, again, c2) == Status::ok &&
+                       again.delta_mid_rad == 4.0 * static_cast<double>(raw_mid) * 2.5e-5 &&
+                       again.delta_end_rad == 4.0 * static_cast<double>(raw_end) * 2.5e-5,
+                   "a coarse curve that fits the fine grid does not re-encode there: " + what + " -> " + describe(g));
+      }
     }
   }
 

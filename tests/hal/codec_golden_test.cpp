@@ -52,29 +52,50 @@ TEST(CodecGolden, ActuatorCommands) {
 TEST(CodecGolden, ActuatorCurves) {
   CanFrame f;
   // Fin 2's curve (ID 0x0A8 + 2): age 3 (bits 16-21), u0 0.25 rad = 25000 LSB (17 bits from bit 22: raw bits
-  // 3, 5, 7, 8, 13, 14 at frame bits 25, 27, 29, 30, 35, 36), delta_mid -0.015 rad = -150 LSB of 1e-4 rad =
-  // 4096 - 150 = 0xF6A (12 bits from bit 39: raw bits 1, 3, 5, 6, 8-11 at 40, 42, 44, 45, 47-50), delta_end
-  // 0.04 rad = 400 LSB = 0x190 (13 bits from bit 51: raw bits 4, 7, 8 at 55, 58, 59), counter 5, no flags.
-  // Bytes 1-7: 05 | 03 (age) | 6A | 18 (bits 35, 36) | B5 (40, 42, 44, 45, 47) | 87 (48, 49, 50, 55) | 0C (58,
-  // 59); CRC over AA 00 | 05 03 6A 18 B5 87 0C = 0x02.
+  // 3, 5, 7, 8, 13, 14 at frame bits 25, 27, 29, 30, 35, 36); both points fit the fine grid (|mid| <= 2047 x
+  // 2.5e-5 = 0.051175 rad, |end| <= 4095 x 2.5e-5 = 0.102375 rad): delta_mid -0.015 rad = -600 LSB of 2.5e-5 rad
+  // = 4096 - 600 = 0xDA8 (12 bits from bit 39: raw bits 3, 5, 7, 8, 10, 11 at 42, 44, 46, 47, 49, 50),
+  // delta_end 0.04 rad = 1600 LSB = 0x640 (13 bits from bit 51: raw bits 6, 9, 10 at 57, 60, 61), counter 5 |
+  // fine points (flag bit 5): byte 1 = 0x25.
+  // Bytes 1-7: 25 | 03 (age) | 6A | 18 (bits 35, 36) | D4 (42, 44, 46, 47) | 06 (49, 50) | 32 (57, 60, 61);
+  // CRC over AA 00 | 25 03 6A 18 D4 06 32 = 0xDB.
   const ActuatorCurve fin2{2, 0.25, -0.015, 0.04, 3, false};
   ASSERT_EQ(encode(fin2, 5, f), Status::ok);
-  expect_frame(f, 0x0AA, {0x05, 0x03, 0x6A, 0x18, 0xB5, 0x87, 0x0C}, 0x02);
+  expect_frame(f, 0x0AA, {0x25, 0x03, 0x6A, 0x18, 0xD4, 0x06, 0x32}, 0xDB);
   ActuatorCurve back{};
   std::uint8_t ctr = 0;
   ASSERT_EQ(decode(f, back, ctr), Status::ok);
   EXPECT_EQ(back.index, 2);
   EXPECT_EQ(ctr, 5);
   EXPECT_DOUBLE_EQ(back.deflection_rad, 25000 * 1e-5);
-  EXPECT_DOUBLE_EQ(back.delta_mid_rad, -150 * 1e-4);
-  EXPECT_DOUBLE_EQ(back.delta_end_rad, 400 * 1e-4);
+  EXPECT_DOUBLE_EQ(back.delta_mid_rad, -600 * 2.5e-5);
+  EXPECT_DOUBLE_EQ(back.delta_end_rad, 1600 * 2.5e-5);
   EXPECT_EQ(back.age_periods, 3);
   EXPECT_FALSE(back.keepalive);
+  // Fin 1's curve with delta_mid -0.06 rad, beyond the fine field: the coarse grid, no flags. Age 0, u0 0.1 rad
+  // = 10000 = 0x2710 (raw bits 4, 8, 9, 10, 13 at 26, 30, 31, 32, 35), delta_mid -600 LSB of 1e-4 rad = 0xDA8 (as
+  // above), delta_end 0.2 rad = 2000 LSB = 0x7D0 (raw bits 4, 6-10 at 55, 57-61), counter 0.
+  // Bytes 1-7: 00 | 00 | C4 (26, 30, 31) | 09 (32, 35) | D4 | 86 (49, 50, 55) | 3E (57-61); CRC over A9 00 |
+  // 00 00 C4 09 D4 86 3E = 0xFC.
+  ASSERT_EQ(encode(ActuatorCurve{1, 0.1, -0.06, 0.2, 0, false}, 0, f), Status::ok);
+  expect_frame(f, 0x0A9, {0x00, 0x00, 0xC4, 0x09, 0xD4, 0x86, 0x3E}, 0xFC);
+  ASSERT_EQ(decode(f, back, ctr), Status::ok);
+  EXPECT_DOUBLE_EQ(back.delta_mid_rad, -600 * 1e-4);
+  EXPECT_DOUBLE_EQ(back.delta_end_rad, 2000 * 1e-4);
+  // The fine fields' ends: 2047 and 4095 LSB of 2.5e-5 stay fine, one more LSB goes coarse.
+  EXPECT_TRUE(curve_points_fine(2047 * 2.5e-5, -4095 * 2.5e-5));
+  EXPECT_FALSE(curve_points_fine(2048 * 2.5e-5, 0.0));
+  EXPECT_FALSE(curve_points_fine(0.0, -4096 * 2.5e-5));
   // The cavitator's keepalive of a flat curve at its end: age 63 (0x3F), u0 -0.1 rad = -10000 = 2^17 - 10000 =
   // 0x1D8F0 (raw bits 0-1 in byte 2's top bits: 0; bits 2-9 = 0x3C; bits 10-16 = 0x76 in byte 4, bit 7 clear),
-  // no change, counter 15 | keepalive: byte 1 = 0x1F; CRC over A8 00 | 1F 3F 3C 76 00 00 00 = 0xDC.
+  // no change (on the fine grid, zero fits it), counter 15 | keepalive | fine points: byte 1 = 0x3F; CRC over
+  // A8 00 | 3F 3F 3C 76 00 00 00 = 0xB3.
   ASSERT_EQ(encode(ActuatorCurve{0, -0.1, 0.0, 0.0, 63, true}, 15, f), Status::ok);
-  expect_frame(f, 0x0A8, {0x1F, 0x3F, 0x3C, 0x76, 0x00, 0x00, 0x00}, 0xDC);
+  expect_frame(f, 0x0A8, {0x3F, 0x3F, 0x3C, 0x76, 0x00, 0x00, 0x00}, 0xB3);
+  // Flag bits 6 and 7 are reserved on ACT_CRV.
+  f.data[1] = static_cast<std::uint8_t>(f.data[1] | 0x40U);
+  f.data[0] = frame_crc(f);
+  EXPECT_EQ(decode(f, back, ctr), Status::reserved_bits);
   // A curve is never saturated: each field's end, one LSB beyond it, the age beyond 6 bits, a NaN.
   EXPECT_EQ(encode(ActuatorCurve{1, 0.65535, 0.2047, -0.4095, 63, false}, 0, f), Status::ok);
   EXPECT_EQ(encode(ActuatorCurve{1, 0.65536, 0.0, 0.0, 0, false}, 0, f), Status::out_of_range);

@@ -226,10 +226,11 @@ TEST(Dbc, AgreesWithTheCodec) {
     int start, len;
     bool is_signed;
     double scale;
+    std::string mux;  ///< "M" for the multiplexer, "m<N>" for a signal present when it is N, else empty.
   };
   std::map<std::uint32_t, std::pair<int, std::map<std::string, Sig>>> frames;
   const std::regex bo(R"(BO_ (\d+) (\w+): (\d+) (\w+))");
-  const std::regex sg(R"(SG_ (\w+) : (\d+)\|(\d+)@1([+-]) \(([0-9.eE+-]+),([0-9.eE+-]+)\))");
+  const std::regex sg(R"(SG_ (\w+) (?:(M|m\d+) )?: (\d+)\|(\d+)@1([+-]) \(([0-9.eE+-]+),([0-9.eE+-]+)\))");
   std::uint32_t current = 0;
   std::istringstream lines(text);
   for (std::string line; std::getline(lines, line);) {
@@ -238,7 +239,7 @@ TEST(Dbc, AgreesWithTheCodec) {
       current = static_cast<std::uint32_t>(std::stoul(m[1]));
       frames[current].first = std::stoi(m[3]);
     } else if (std::regex_search(line, m, sg)) {
-      frames[current].second[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "-", std::stod(m[5])};
+      frames[current].second[m[1]] = {std::stoi(m[3]), std::stoi(m[4]), m[5] == "-", std::stod(m[6]), m[2]};
     }
   }
   ASSERT_EQ(frames.size(), 21u) << "five commands, five command curves, five feedback reports, three sensor frames, "
@@ -301,7 +302,23 @@ TEST(Dbc, AgreesWithTheCodec) {
            {"DeltaMid", 39, kCurveMidBits, kCurvePointLsbRad},
            {"DeltaEnd", 51, kCurveEndBits, kCurvePointLsbRad}},
           kCurveLen);
-    EXPECT_EQ(frames.at(kCurveBaseId + i).second.at("Keepalive").start, 12);
+    const auto& crv = frames.at(kCurveBaseId + i).second;
+    EXPECT_EQ(crv.at("Keepalive").start, 12);
+    // The points' grid: FinePoints (flag bit 5 of byte 1) multiplexes the coarse and the fine fields.
+    const Sig& fine = crv.at("FinePoints");
+    EXPECT_EQ(fine.mux, "M");
+    EXPECT_EQ(fine.len, 1);
+    EXPECT_EQ(1U << (fine.start - 12), static_cast<unsigned>(kFlagFinePoints));
+    EXPECT_EQ(crv.at("DeltaMid").mux, "m0");
+    EXPECT_EQ(crv.at("DeltaEnd").mux, "m0");
+    for (const auto& [name, coarse] : {std::pair{"DeltaMidFine", "DeltaMid"}, std::pair{"DeltaEndFine", "DeltaEnd"}}) {
+      const Sig& f = crv.at(name);
+      EXPECT_EQ(f.mux, "m1") << name;
+      EXPECT_EQ(f.start, crv.at(coarse).start) << name;
+      EXPECT_EQ(f.len, crv.at(coarse).len) << name;
+      EXPECT_TRUE(f.is_signed) << name;
+      EXPECT_DOUBLE_EQ(f.scale, kCurveFinePointLsbRad) << name;
+    }
   }
   check(kSensorAttitudeId, {{"Phi", 16, kAttitudeBits, kAttitudeLsbRad},
                             {"Theta", 36, kAttitudeBits, kAttitudeLsbRad},
@@ -339,7 +356,7 @@ TEST(Dbc, AgreesWithTheCodec) {
   ASSERT_EQ(encode(SensorSampleFd{}, 0, sample), Status::ok);
   EXPECT_TRUE(sample.fd && sample.brs);
   // Every signed sensor field's stated range is its width's largest raw value times the LSB.
-  const std::regex range(R"(SG_ (\w+) : \d+\|(\d+)@1- \(([0-9.eE+-]+),0\) \[([0-9.eE+-]+)\|([0-9.eE+-]+)\])");
+  const std::regex range(R"(SG_ (\w+) (?:m\d+ )?: \d+\|(\d+)@1- \(([0-9.eE+-]+),0\) \[([0-9.eE+-]+)\|([0-9.eE+-]+)\])");
   int ranged = 0;
   for (std::sregex_iterator it(text.begin(), text.end(), range), end; it != end; ++it) {
     const double max = static_cast<double>(raw_max(static_cast<unsigned>(std::stoi((*it)[2])))) * std::stod((*it)[3]);
@@ -347,8 +364,9 @@ TEST(Dbc, AgreesWithTheCodec) {
     EXPECT_NEAR(std::stod((*it)[4]), -max, 1e-9) << (*it)[1];
     ++ranged;
   }
-  EXPECT_EQ(ranged, 5 + 3 * 5 + 5 + 8 + 8) << "five commanded deflections, five curves of three values, five measured "
-                                              "deflections, eight sensor values in classic frames and eight in FD";
+  EXPECT_EQ(ranged, 5 + 5 * 5 + 5 + 8 + 8)
+      << "five commanded deflections, five curves of five values (u0 and two points on each of two grids), five "
+         "measured deflections, eight sensor values in classic frames and eight in FD";
   EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
   for (const auto& [id, fr] : frames) {
     if (id == kSensorAuthId) continue;  // freshness and MAC, no E2E header

@@ -35,7 +35,7 @@ for line in text.splitlines():
     if m:
         current = int(m.group(1))
         declared[current] = []
-    m = re.match(r"\s+SG_ (\w+) :", line)
+    m = re.match(r"\s+SG_ (\w+) (?:(?:M|m\d+) )?:", line)
     if m:
         declared[current].append(m.group(1))
 check(not re.search(r"\(\s*[0-9.]+[eE]", text), "a factor in exponent notation")
@@ -64,9 +64,16 @@ def expect(mid, data, want):
 expect(0x0A3, [0x6F, 0x07, 0xA8, 0x61, 0x00], {"Deflection": 0.25, "AliveCounter": 7, "Keepalive": 0})
 # ACT_CMD_CAV keepalive, -1.5 rad, counter 15.
 expect(0x0A0, [0x68, 0x1F, 0x10, 0xB6, 0xFD], {"Deflection": -1.5, "AliveCounter": 15, "Keepalive": 1})
-# ACT_CRV_FIN2: age 3, u0 0.25 rad, -0.015 rad at T/2, +0.04 rad at T, counter 5 (CodecGolden.ActuatorCurves).
-expect(0x0AA, [0x02, 0x05, 0x03, 0x6A, 0x18, 0xB5, 0x87, 0x0C],
-       {"Age": 3, "Deflection": 0.25, "DeltaMid": -0.015, "DeltaEnd": 0.04, "AliveCounter": 5, "Keepalive": 0})
+# ACT_CRV_FIN2: age 3, u0 0.25 rad, -0.015 rad at T/2, +0.04 rad at T on the fine grid, counter 5
+# (CodecGolden.ActuatorCurves): the multiplexer FinePoints = 1 selects DeltaMidFine and DeltaEndFine.
+expect(0x0AA, [0xDB, 0x25, 0x03, 0x6A, 0x18, 0xD4, 0x06, 0x32],
+       {"Age": 3, "Deflection": 0.25, "FinePoints": 1, "DeltaMidFine": -0.015, "DeltaEndFine": 0.04,
+        "AliveCounter": 5, "Keepalive": 0})
+check("DeltaMid" not in decode(0x0AA, [0xDB, 0x25, 0x03, 0x6A, 0x18, 0xD4, 0x06, 0x32]),
+      "the coarse DeltaMid decoded from a fine-grid frame")
+# ACT_CRV_FIN1 on the coarse grid: age 0, u0 0.1 rad, -0.06 rad at T/2, +0.2 rad at T, counter 0.
+expect(0x0A9, [0xFC, 0x00, 0x00, 0xC4, 0x09, 0xD4, 0x86, 0x3E],
+       {"Age": 0, "Deflection": 0.1, "FinePoints": 0, "DeltaMid": -0.06, "DeltaEnd": 0.2, "AliveCounter": 0})
 # ACT_FB_FIN2, -0.4363 rad at its travel stop, counter 5 (CodecGolden.ActuatorFeedback).
 expect(0x0B2, [0x30, 0x15, 0x92, 0x55, 0xFF], {"Deflection": -0.4363, "AliveCounter": 5, "AtTravel": 1})
 # FC_STATUS: status 41 (spoofed), mode 0x29 = trigger enabled (bit 0) | degraded (1 << 3) | intrusion (bit 5),

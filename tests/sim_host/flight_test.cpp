@@ -119,8 +119,9 @@ INSTANTIATE_TEST_SUITE_P(AllScenarios, FlyableScenario,
 
 TEST_P(FlyableScenario, UnderTheMemsSensorTheTriggerSavesTheBusAndKeepsItsMinimumInterval) {
   // docs/sensing.md: the industrial MEMS suite, declared to the firmware (conditioning and the noise-floor rule
-  // of the profile), with a 10 ms minimum inter-event time. Measured there: 4.9-7.0 % of the steps are events
-  // and roll/pitch RMS 0.003-0.023 deg; uninformed (sensor.declare off, no minimum interval), 37-85 %.
+  // of the profile), with a 10 ms minimum inter-event time. Measured there (Tables G and H): 4.7-5.4 % of the
+  // steps are events and roll/pitch RMS 0.003-0.023 deg; uninformed (sensor.declare off, no minimum interval),
+  // 37-85 %.
   const Scenario& sc = find_scenario(GetParam());
   const Settings mems{{"sensor.preset", "mems"}, {"trigger.min_interval_s", "0.01"}};
   const SimConfig cfg = flyable(sc, mems);
@@ -143,8 +144,8 @@ TEST_P(FlyableScenario, UnderTheMemsSensorTheTriggerSavesTheBusAndKeepsItsMinimu
 
 TEST_P(FlyableScenario, UnderThePredictedHoldTheActuatorsFollowTheForecastAndTheTriggerFiresLess) {
   // docs/sensing.md Table H: the actuators follow the curve the firmware's own closed loop predicts between
-  // events (in-process, svsim run without --codec). Measured under mems with the 10 ms minimum: 2.0-4.8 % of
-  // the steps against 4.9-7.1 % under the zero-order hold, per scenario 0.41-0.67 times as many events; the
+  // events (in-process, svsim run without --codec). Measured under mems with the 10 ms minimum: 1.8-2.9 % of
+  // the steps against 4.7-5.2 % under the zero-order hold, per scenario 0.38-0.57 times as many events; the
   // bound asks for 0.8. Inside travel and slew, the minimum interval kept, RMS as under the zero-order hold.
   const Scenario& sc = find_scenario(GetParam());
   const Settings zero{{"sensor.preset", "mems"}, {"trigger.min_interval_s", "0.01"}};
@@ -169,6 +170,42 @@ TEST_P(FlyableScenario, UnderThePredictedHoldTheActuatorsFollowTheForecastAndThe
   EXPECT_GT(moving, k / 2) << "between events the actuators' command moves along the curve";
   EXPECT_LT(p.trigger_ratio, 0.8 * z.trigger_ratio);
   EXPECT_LT(p.rms_error_flyable_after_1s.head<2>().maxCoeff(), 0.03 * M_PI / 180.0);
+}
+
+TEST_P(FlyableScenario, WithTheRealSensorsConfigurationTheBusCarriesAtMostThreePercent) {
+  // The goal of docs/sensing.md 4, on the default sensor seed: profiles/overlays/real-sensors.toml on the
+  // flyable profile under mems, over the in-process bus (ControlNode, ACT_CRV, the actuator nodes following
+  // the curves): actuator frames, keepalives included, at most 3 % of the periodic baseline of five per step,
+  // the 10 ms minimum between events, no divergence (run_closed_loop throws), roll and pitch RMS after 1 s
+  // within 0.02 deg outside the roll steps (0.03 on them: the step's own transient, not met). Measured
+  // (Table K's 100 ms column with the overlay's span and a_et; Table R over 100 seeds): 1.9-2.9 % of the frames.
+  const Scenario& sc = find_scenario(GetParam());
+  std::string flyable_path;
+  (void)find_profile("flyable", flyable_path);
+  const std::string overlay = flyable_path.substr(0, flyable_path.find_last_of('/')) + "/overlays/real-sensors.toml";
+  SimConfig c{};
+  apply_scenario(c, sc);
+  apply_profile(c, "flyable");
+  apply_setting(c, "actuator.model", "servo");
+  apply_file(c, overlay);
+  apply_setting(c, "sensor.preset", "mems");
+  finalize(c);
+  ASSERT_EQ(c.firmware.controller.command_hold, svfc::core::CommandHold::predicted);
+  ClosedLoopOptions opt;
+  opt.codec = true;
+  long k = 0, last = -1, min_gap = 1 << 30;
+  const RunSummary r = run_closed_loop(c, sc, opt, [&](const StepRecord& s) {
+    if (s.event) {
+      if (last >= 0) min_gap = std::min(min_gap, k - last);
+      last = k;
+    }
+    ++k;
+  });
+  const double frames = double(r.extra["can"]["actuator_frames"]) + double(r.extra["can"]["keepalive_frames"]);
+  EXPECT_LE(frames, 0.03 * 5.0 * double(r.steps)) << frames << " frames in " << r.steps << " steps";
+  EXPECT_GE(min_gap, 10);
+  const bool step = sc.name.rfind("roll-step", 0) == 0;
+  EXPECT_LT(r.rms_error_flyable_after_1s.head<2>().maxCoeff(), (step ? 0.03 : 0.02) * M_PI / 180.0);
 }
 
 TEST(Flight, ThePapersGainsWithLimitsConfiguredStillNeverCommandOutsideThem) {

@@ -183,16 +183,17 @@ TEST(Hil, LockstepWithARealSensorMatchesTheInProcessRunExactly) {
 TEST(Hil, ThePredictedHoldOverVcanIsTheInProcessRunExactly) {
   REQUIRE_VCAN();
   // The predicted hold's curves as ACT_CRV frames (hal/can/protocol.hpp) between svfc and the simulator's
-  // actuator nodes: the same trace as in-process and a log of curves only, 0x0A8-0x0AC, no ACT_CMD.
+  // actuator nodes, with the real-sensors configuration file (svsim hands its keys to svfc): the same trace as
+  // in-process and a log of curves only, 0x0A8-0x0AC, no ACT_CMD, most of them on the fine grid (flag bit 5).
   const std::string h = dir("curve_lockstep"), c = dir("curve_codec");
-  const std::vector<std::string> common{"--scenario", "pitch-sine",
-                                        "--profile",  "flyable",
-                                        "--actuator", "servo",
-                                        "--duration", "1",
-                                        "--set",      "sensor.preset=mems",
-                                        "--set",      "trigger.min_interval_s=0.01",
-                                        "--set",      "trigger.hold=predicted",
-                                        "--quiet"};
+  const std::vector<std::string> common{
+      "--scenario", "pitch-sine",
+      "--profile",  "flyable",
+      "--actuator", "servo",
+      "--duration", "1",
+      "--config",   std::string(SVFC_SOURCE_DIR) + "/profiles/overlays/real-sensors.toml",
+      "--set",      "sensor.preset=mems",
+      "--quiet"};
   std::vector<std::string> hil{"svsim", "hil", "--firmware", kFirmware, "--out-dir", h};
   std::vector<std::string> run{"svsim", "run", "--codec", "--out-dir", c};
   hil.insert(hil.end(), common.begin(), common.end());
@@ -203,15 +204,22 @@ TEST(Hil, ThePredictedHoldOverVcanIsTheInProcessRunExactly) {
   ASSERT_GT(th.size(), 1000u);
   EXPECT_TRUE(th == slurp(c + "/trace.csv")) << "the lockstep trace over vcan differs from the in-process codec run";
   std::istringstream log(slurp(h + "/candump.log"));
-  long curves = 0, commands = 0;
+  long curves = 0, commands = 0, fine = 0;
   for (std::string line; std::getline(log, line);) {
     const std::size_t at = line.find(" vcan0 ");
     ASSERT_NE(at, std::string::npos) << line;
     const std::string id = line.substr(at + 7, 3);
-    if (id >= "0A8" && id <= "0AC") ++curves;
+    if (id >= "0A8" && id <= "0AC") {
+      ++curves;
+      // candump -l: "ID#DATA", byte 1 (the flags and counter) at hex digits 2-3 of the data
+      const std::size_t hash = line.find('#', at);
+      ASSERT_NE(hash, std::string::npos) << line;
+      if ((std::stoul(line.substr(hash + 3, 2), nullptr, 16) & 0x20U) != 0U) ++fine;
+    }
     if (id >= "0A0" && id <= "0A4") ++commands;
   }
   EXPECT_GT(curves, 50);
+  EXPECT_GT(2 * fine, curves) << "the usual curve fits the fine grid";
   EXPECT_EQ(commands, 0) << "under the predicted hold every frame to an actuator is an ACT_CRV";
 }
 

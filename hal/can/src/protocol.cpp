@@ -195,35 +195,59 @@ constexpr Field kCurveFields[3] = {
     {kCurveAgeStart + kCurveAgeBits + kCurveDeflectionBits, kCurveMidBits, kCurvePointLsbRad},
     {64 - kCurveEndBits, kCurveEndBits, kCurvePointLsbRad}};
 static_assert(kCurveFields[1].start + kCurveMidBits == kCurveFields[2].start, "ACT_CRV back to back");
+/// The points' fields on the fine grid (kFlagFinePoints).
+constexpr Field kCurveFineFields[2] = {{kCurveFields[1].start, kCurveMidBits, kCurveFinePointLsbRad},
+                                       {kCurveFields[2].start, kCurveEndBits, kCurveFinePointLsbRad}};
+bool fits(double value, const Field& d) noexcept {
+  std::int32_t raw = 0;
+  bool sat = false;
+  return to_field(value, d, raw, sat) && !sat;
+}
 }  // namespace
+
+bool curve_points_fine(double delta_mid_rad, double delta_end_rad) noexcept {
+  return fits(delta_mid_rad, kCurveFineFields[0]) && fits(delta_end_rad, kCurveFineFields[1]);
+}
+
+CurveCoefficients coefficients(const ActuatorCurve& m, double span_s) noexcept {
+  if (!(span_s > 0.0)) return {};
+  return {(4.0 * m.delta_mid_rad - m.delta_end_rad) / span_s,
+          2.0 * (m.delta_end_rad - 2.0 * m.delta_mid_rad) / (span_s * span_s)};
+}
 
 Status encode(const ActuatorCurve& m, std::uint8_t counter, CanFrame& out) noexcept {
   const double v[3] = {m.deflection_rad, m.delta_mid_rad, m.delta_end_rad};
   if (m.index >= kActuatorCount || m.age_periods > kCurveMaxAge) return Status::invalid_argument;
+  const bool fine = curve_points_fine(m.delta_mid_rad, m.delta_end_rad);
+  const Field fields[3] = {kCurveFields[0], fine ? kCurveFineFields[0] : kCurveFields[1],
+                           fine ? kCurveFineFields[1] : kCurveFields[2]};
   std::int32_t raw[3];
   for (std::size_t i = 0; i < 3; ++i) {
     bool sat = false;
-    if (!to_field(v[i], kCurveFields[i], raw[i], sat)) return Status::invalid_argument;
+    if (!to_field(v[i], fields[i], raw[i], sat)) return Status::invalid_argument;
     if (sat) return Status::out_of_range;  // a curve is never saturated: refused
   }
   begin(out, kCurveBaseId + m.index, kCurveLen);
   put_field(out, kCurveAgeStart, kCurveAgeBits, m.age_periods);
   for (std::size_t i = 0; i < 3; ++i) {
-    put_field(out, kCurveFields[i].start, kCurveFields[i].width,
-              static_cast<std::uint32_t>(raw[i]) & ((1U << kCurveFields[i].width) - 1U));
+    put_field(out, fields[i].start, fields[i].width,
+              static_cast<std::uint32_t>(raw[i]) & ((1U << fields[i].width) - 1U));
   }
-  seal(out, counter, m.keepalive ? kFlagKeepalive : 0);
+  seal(out, counter, static_cast<std::uint8_t>((m.keepalive ? kFlagKeepalive : 0U) | (fine ? kFlagFinePoints : 0U)));
   return Status::ok;
 }
 
 Status decode(const CanFrame& f, ActuatorCurve& m, std::uint8_t& counter) noexcept {
-  const Status s = verify(f, is_curve_id(f.id) ? f.id : kCurveBaseId, kCurveLen, kFlagKeepalive);
+  const Status s = verify(f, is_curve_id(f.id) ? f.id : kCurveBaseId, kCurveLen, kFlagKeepalive | kFlagFinePoints);
   if (s != Status::ok) return s;
+  const bool fine = (flags_of(f) & kFlagFinePoints) != 0;
+  const Field fields[3] = {kCurveFields[0], fine ? kCurveFineFields[0] : kCurveFields[1],
+                           fine ? kCurveFineFields[1] : kCurveFields[2]};
   double v[3];
   for (std::size_t i = 0; i < 3; ++i) {
-    const std::int32_t raw = get_signed(f, kCurveFields[i]);
-    if (raw == -raw_max(kCurveFields[i].width) - 1) return Status::value_not_available;
-    v[i] = static_cast<double>(raw) * kCurveFields[i].lsb;
+    const std::int32_t raw = get_signed(f, fields[i]);
+    if (raw == -raw_max(fields[i].width) - 1) return Status::value_not_available;
+    v[i] = static_cast<double>(raw) * fields[i].lsb;
   }
   m.index = static_cast<std::uint8_t>(f.id - kCurveBaseId);
   m.deflection_rad = v[0];

@@ -331,11 +331,8 @@ ActuatorNodes::Outcome ActuatorNodes::handle(const svfc::hal::CanFrame& f, doubl
     const svfc::Status decoded = can::decode(f, cv, ctr);  // before admit() reads cv
     const Outcome o = admit(decoded, cv.index, cv.deflection_rad, ctr, cv.keepalive, t_s);
     if (o != Outcome::rejected) {
-      // The quadratic through u0, u0 + mid at T/2 and u0 + end at T (svfc::core::curve_through's formula).
-      const double span = cfg_.curve_span_s;
-      const double b = span > 0.0 ? (4.0 * cv.delta_mid_rad - cv.delta_end_rad) / span : 0.0;
-      const double c = span > 0.0 ? 2.0 * (cv.delta_end_rad - 2.0 * cv.delta_mid_rad) / (span * span) : 0.0;
-      curve_[cv.index] = {true, cv.deflection_rad, b, c,
+      const can::CurveCoefficients k = can::coefficients(cv, cfg_.curve_span_s);
+      curve_[cv.index] = {true, cv.deflection_rad, k.slope_rad_s, k.curvature_rad_s2,
                           t_s - static_cast<double>(cv.age_periods) * cfg_.curve_period_s};
       command_(cv.index) = curve_at(cv.index, t_s);
     }

@@ -50,12 +50,14 @@ template <typename T> void copy_controller_fields(const svfc::core::StepResult<T
 }
 
 /// What the command trigger used (command_trigger.hpp): the effect thresholds in force after the noise-floor
-/// rule and the minimum inter-event time, in summary.json's "trigger".
+/// rule (with the flight-path governors in their exact zones, and saturated) and the minimum inter-event time,
+/// in summary.json's "trigger".
 template <typename T>
 void record_trigger(const svfc::core::Controller<T>& c, const SimConfig& cfg, RunSummary& s) {
   const svfc::core::ControllerConfig& cc = cfg.firmware.controller;
   if (cc.trigger_space == svfc::core::TriggerSpace::tau) return;
   s.extra["trigger"] = {{"effect_thresholds_in_force", c.command_trigger().effect_thresholds()},
+                        {"effect_thresholds_governed", c.command_trigger().governed_effect_thresholds()},
                         {"effect_threshold_units", {"rad/s^2", "rad/s^2", "rad/s^2", "m/s^2"}},
                         {"min_interval_s", static_cast<double>(c.command_trigger().min_interval_periods()) * cc.dt_s}};
 }

@@ -3,8 +3,9 @@
 // Each control step: take the newest complete sensor sample from the bus (three classic frames with one alive
 // counter, or one SENS_SAMPLE_FD frame on a CAN FD bus; either is accepted), run Controller::step(), and put
 // actuator frames on the bus only when the event trigger fires, and then only to the actuators whose
-// quantised command moved by at least deadband_lsb since the last frame they got; plus, per actuator, a
-// keepalive (its held command, flagged) when that actuator has been silent for keepalive_steps, or at the
+// quantised command moved by at least deadband_lsb since the last frame they got (under the predicted hold:
+// an ACT_CRV to all five, no deadband); plus, per actuator, a keepalive (its held command, flagged; under the
+// predicted hold its curve with the curve's age) when that actuator has been silent for keepalive_steps, or at the
 // next step when the last frame to it did not leave (past its transmit deadline: a retry), and a status
 // frame every status_steps and at every mode change (below). An actuator that gets no frame holds its last command (the
 // actuator nodes go to neutral only after their own timeout, longer than the keepalive period). With the trigger
@@ -457,7 +458,7 @@ template <typename T> class ControlNode {
   /// repeats it as a keepalive (send_keepalives) unless that step sends the actuator a command of its own.
   /// O(actuators).
   /// Under the predicted hold (Controller::predicted_hold()) the frames are ACT_CRV: the controller's curve
-  /// when `event` (the command is its event's, `u` the curve's start), quantised to the frame's grid and handed
+  /// when `event` (the command is its event's, `u` the curve's start), quantised to the frame's grids and handed
   /// back to the controller (Controller::set_curve), or a flat curve (the safe command); every actuator gets
   /// one (no deadband: a new curve changes the actuator's future even where u0 did not move).
   void send_command(const core::Vec5<T>& u, bool all, std::uint64_t k, StepOutcome& out, bool event = false) noexcept {
@@ -468,11 +469,11 @@ template <typename T> class ControlNode {
     if constexpr (!core::kConstrainedFlash) {
       curved = controller_.predicted_hold();
       if (curved && event) {
-        controller_.set_curve(
-            core::quantise_curve(controller_.curve(), hal::can::kCurvePointLsbRad,
-                                 hal::can::raw_max(hal::can::kCurveMidBits) * hal::can::kCurvePointLsbRad,
-                                 hal::can::raw_max(hal::can::kCurveEndBits) * hal::can::kCurvePointLsbRad,
-                                 controller_.slew_step_rad(), T(dt_s_), mid, end));
+        constexpr std::int32_t kMid = hal::can::raw_max(hal::can::kCurveMidBits);
+        constexpr std::int32_t kEnd = hal::can::raw_max(hal::can::kCurveEndBits);
+        controller_.set_curve(core::quantise_curve(controller_.curve(), {hal::can::kCurveFinePointLsbRad, kMid, kEnd},
+                                                   {hal::can::kCurvePointLsbRad, kMid, kEnd},
+                                                   controller_.slew_step_rad(), T(dt_s_), mid, end));
       }
     }
     for (std::uint8_t i = 0; i < hal::can::kActuatorCount; ++i) {
@@ -642,7 +643,8 @@ template <typename T> class ControlNode {
     watch_.report(fb.index, fb.timed_out);
   }
 
-  /// A keepalive (its held command, flagged) to each actuator not addressed this step and silent for
+  /// A keepalive (its held command, flagged; under the predicted hold its curve with its age) to each actuator
+  /// not addressed this step and silent for
   /// keepalive_steps, or reported gone to neutral (ACT_FB TimedOut) with no frame to it in the last step, or
   /// whose last frame did not leave (a retry: the held command never reached it). O(actuators).
   void send_keepalives(std::uint64_t k, StepOutcome& out) noexcept {

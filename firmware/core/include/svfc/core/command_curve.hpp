@@ -99,28 +99,41 @@ template <typename T> [[nodiscard]] CommandCurve<T> curve_through(const CommandC
   return c;
 }
 
-/// A curve on a bus's grid of points (ACT_CRV): its changes at T/2 and T (mid = b T/2 + c T^2/4, end = b T + c
-/// T^2) rounded to the LSB `lsb` inside the fields (|mid| <= max_mid, |end| <= max_end) and such that the curve
-/// through them is still within the slew rate over the span: the rate b + 2 c s is linear in s, so it is
-/// bounded by its ends, |4 mid - end| / T and |3 end - 4 mid| / T <= slew_step / dt. Of the nine grid points
-/// next to the rounded pair the nearest that keeps both (or the flat curve, mid = end = 0, which always does).
-/// Returns the curve through the chosen points (curve_through) and the points in `mid`, `end`. O(5 x 9).
-template <typename T>
-[[nodiscard]] CommandCurve<T> quantise_curve(const CommandCurve<T>& in, double lsb, double max_mid, double max_end,
-                                             const Vec5<T>& slew_step, T dt, Vec5<T>& mid, Vec5<T>& end) noexcept {
+/// A grid of curve points as a frame carries them: the LSB and the largest raw magnitudes of the two fields.
+struct CurveGrid {
+  double lsb_rad = 0.0;
+  std::int32_t mid_max = 0, end_max = 0;
+};
+
+/// A curve on a bus's grids of points (ACT_CRV): its changes at T/2 and T (mid = b T/2 + c T^2/4, end = b T + c
+/// T^2) rounded to the `fine` grid when both round into its fields, else to the `coarse` one (clamped to its
+/// fields), and such that the curve through them is still within the slew rate over the span: the rate b + 2 c s
+/// is linear in s, so it is bounded by its ends, |4 mid - end| / T and |3 end - 4 mid| / T <= slew_step / dt. Of
+/// the nine grid points next to the rounded pair the nearest that keeps both (or the flat curve, mid = end = 0,
+/// which always does). A coarse pair that lands inside the fine fields is expressed on the fine grid, as the
+/// frame then carries it (hal/can/protocol.hpp: the finest grid that fits), so the points returned are exactly
+/// what a receiver decodes. Returns the curve through them (curve_through) and the points in `mid`, `end`.
+/// O(5 x 9).
+template <typename T> [[nodiscard]] CommandCurve<T> quantise_curve(const CommandCurve<T>& in, const CurveGrid& fine,
+                                                                   const CurveGrid& coarse, const Vec5<T>& slew_step,
+                                                                   T dt, Vec5<T>& mid, Vec5<T>& end) noexcept {
   using std::abs;
   using std::nearbyint;
   const double span = double(in.span_s);
+  const auto inside = [](double raw, std::int32_t max) { return abs(raw) <= double(max); };
   for (Eigen::Index i = 0; i < 5; ++i) {
     const double b = double(in.slope_rad_s(i)), c = double(in.curvature_rad_s2(i));
     const double m = b * span / 2.0 + c * span * span / 4.0, e = b * span + c * span * span;
     const double reach = double(slew_step(i)) / double(dt) * span * (1.0 + 1e-12);
-    const double nm = std::floor(max_mid / lsb), ne = std::floor(max_end / lsb);
-    const double rm = std::clamp(nearbyint(m / lsb), -nm, nm), re = std::clamp(nearbyint(e / lsb), -ne, ne);
+    const bool on_fine =
+        inside(nearbyint(m / fine.lsb_rad), fine.mid_max) && inside(nearbyint(e / fine.lsb_rad), fine.end_max);
+    const CurveGrid& g = on_fine ? fine : coarse;
+    const double nm = double(g.mid_max), ne = double(g.end_max);
+    const double rm = std::clamp(nearbyint(m / g.lsb_rad), -nm, nm), re = std::clamp(nearbyint(e / g.lsb_rad), -ne, ne);
     double best_m = 0.0, best_e = 0.0, best_d = -1.0;
     for (int dm = -1; dm <= 1; ++dm) {
       for (int de = -1; de <= 1; ++de) {
-        const double qm = std::clamp(rm + dm, -nm, nm) * lsb, qe = std::clamp(re + de, -ne, ne) * lsb;
+        const double qm = std::clamp(rm + dm, -nm, nm) * g.lsb_rad, qe = std::clamp(re + de, -ne, ne) * g.lsb_rad;
         if (abs(4.0 * qm - qe) > reach || abs(3.0 * qe - 4.0 * qm) > reach) continue;
         const double d = (qm - m) * (qm - m) + (qe - e) * (qe - e);
         if (best_d < 0.0 || d < best_d) {
@@ -129,6 +142,11 @@ template <typename T>
           best_e = qe;
         }
       }
+    }
+    const double fm = nearbyint(best_m / fine.lsb_rad), fe = nearbyint(best_e / fine.lsb_rad);
+    if (!on_fine && inside(fm, fine.mid_max) && inside(fe, fine.end_max)) {
+      best_m = fm * fine.lsb_rad;
+      best_e = fe * fine.lsb_rad;
     }
     mid(i) = T(best_m);
     end(i) = T(best_e);

@@ -11,7 +11,9 @@
 //   time    no event within min_interval_s of the last one (trigger.min_interval_s, whole periods, rounded up):
 //           the minimum inter-event time holds by construction, whatever the noise;
 //   space   with sensing.trigger_sigmas = kappa > 0, each effect threshold is at least kappa x the standard
-//           deviation of the command effect that the conditioned sensor noise produces (noise_floor()).
+//           deviation of the command effect that the conditioned sensor noise produces: through the law
+//           (noise_floor()) and, on an axis whose flight-path governor saturates, through the path angle it then
+//           follows (governed_noise(), weighted by 1 - the governor's slope each step: governed()).
 // What an event refreshes (effect space): with trigger.residual_fraction = rho > 0, only the actuators whose
 // change is needed: taken in decreasing order of their own effect change (max over the axes of |E_ij du_j|
 // over that axis' threshold) until what the others' changes would still do is within rho x the threshold on
@@ -56,6 +58,51 @@ namespace svfc::core {
     out[i] = lead * std::sqrt(a * a + b * b);
   }
   out[3] = c.heave.enabled ? lead * c.heave.k_w * g.velocity_sigma : 0.0;
+  return out;
+}
+
+/// The standard deviation of the command effect (pitch, yaw; rad/s^2) that the conditioned velocity noise adds
+/// through a fully saturated flight-path governor (flight_path.hpp: x_r = path + sat(x_d - path) follows the
+/// path angle and its filtered rate with weight 1 - slope). The path angle (path pitch for pitch, heading for
+/// yaw) moves with the body's v and w as n / V, where n is the conditioned noise of either: white noise sigma_y
+/// (sensing.velocity_noise_m_s) through the first-order filter of gain K (conditioning.hpp), of standard
+/// deviation sigma_y sqrt(K / (2 - K)). The governor's rate estimate is a first-order filter (alpha = dt /
+/// (filter_s + dt)) of the angle's difference over dt: sigma_y alpha K / (dt V) times the root of the sum of the
+/// squared impulse response of (1 - z^-1) / ((1 - (1 - K) z^-1) (1 - (1 - alpha) z^-1)). Through the law's slopes
+/// (noise_floor()): sigma_i = lead G sqrt((d tau_i / d e1_i sigma_angle)^2 + (d tau_i / d e2_i sigma_rate)^2);
+/// 0 on an axis without a governor and without velocity noise. The path angle's attitude share (d chi / d psi =
+/// 1) is not added: the governed error psi - chi loses it, and noise_floor() counts it in full. Roll and heave:
+/// 0. Cost: the impulse response summed until it has decayed, about 30 / min(K, alpha) terms; at construction.
+[[nodiscard]] inline std::array<double, 4> governed_noise(const ControllerConfig& c,
+                                                          const ConditioningGains& g) noexcept {
+  std::array<double, 4> out{};
+  const double sigma_y = c.sensing.velocity_noise_m_s, k = g.k_velocity, v = c.vehicle.speed_m_s, dt = c.dt_s;
+  if (!(sigma_y > 0.0) || !(k > 0.0) || !(v > 0.0) || !(c.governor.pitch || c.governor.yaw)) return out;
+  const double alpha = dt / (c.governor.filter_s + dt);
+  // sum of h_n^2 for h = impulse response of (1 - z^-1) / ((1 - a z^-1)(1 - b z^-1)), a = 1 - K, b = 1 - alpha
+  const double a = 1.0 - k, b = 1.0 - alpha;
+  double w = 0.0, y = 0.0, sum = 0.0;
+  const long n_max = static_cast<long>(std::min(1e7, 60.0 / std::min(k, alpha)) + 2.0);
+  for (long n = 0; n < n_max; ++n) {
+    const double x = n == 0 ? 1.0 : (n == 1 ? -1.0 : 0.0);
+    w = a * w + x;
+    y = b * y + w;
+    sum += y * y;
+  }
+  const double sigma_angle = sigma_y * std::sqrt(k / (2.0 - k)) / v;
+  const double sigma_rate = sigma_y * alpha * k / (dt * v) * std::sqrt(sum);
+  const double gain = c.event_gain ? 1.0 + c.a_et : 1.0;
+  const double chi1 = c.effective_chi1();
+  double lead = 1.0;
+  for (double lag : c.limits.lag_s) {
+    if (c.lag_target_s > 0.0 && c.lag_target_s < lag) lead = std::max(lead, lag / c.lag_target_s);
+  }
+  for (std::size_t i = 1; i < kAxes; ++i) {
+    if (!(i == 1 ? c.governor.pitch : c.governor.yaw)) continue;
+    const double reach = c.chi2[i] + c.chi3[i] / c.boundary_layer + chi1 * chi1 / c.varsigma;
+    const double de2 = gain * (c.p[i] + reach), de1 = gain * c.p[i] * reach;
+    out[i] = lead * std::hypot(de1 * sigma_angle, de2 * sigma_rate);
+  }
   return out;
 }
 
@@ -116,6 +163,14 @@ template <typename T> class NoHold {
 /// The hold of this build.
 template <typename T> using Hold = std::conditional_t<kConstrainedFlash, NoHold<T>, FirstOrderHold<T>>;
 
+/// What governed() needs (CommandTrigger): the configured thresholds, kappa x the two floors, and whether any
+/// governed floor is positive. Empty in a constrained-flash build.
+template <typename T> struct GovernedFloor {
+  Vec4<T> configured = Vec4<T>::Zero(), floor = Vec4<T>::Zero(), governed = Vec4<T>::Zero();
+  bool any = false;
+};
+struct NoGovernedFloor {};
+
 template <typename T> class CommandTrigger {
  public:
   CommandTrigger(const ControllerConfig& c, const Eigen::Matrix<double, 4, 5>& effectiveness) noexcept
@@ -126,9 +181,20 @@ template <typename T> class CommandTrigger {
         min_periods_(core::min_interval_periods(c)),
         residual_(T(c.residual_fraction)) {
     threshold_ = c.g_effect;
+    governed_threshold_ = c.g_effect;
     if constexpr (!kConstrainedFlash) {
-      const std::array<double, 4> floor = noise_floor(c, conditioning_gains(c.sensing, c.dt_s));
-      for (std::size_t i = 0; i < 4; ++i) threshold_[i] = std::max(c.g_effect[i], c.sensing.trigger_sigmas * floor[i]);
+      const ConditioningGains g = conditioning_gains(c.sensing, c.dt_s);
+      const std::array<double, 4> floor = noise_floor(c, g), gov = governed_noise(c, g);
+      const double kappa = c.sensing.trigger_sigmas;
+      for (std::size_t i = 0; i < 4; ++i) {
+        threshold_[i] = std::max(c.g_effect[i], kappa * floor[i]);
+        governed_threshold_[i] = std::max(c.g_effect[i], kappa * std::hypot(floor[i], gov[i]));
+        const auto k = static_cast<Eigen::Index>(i);
+        gf_.configured(k) = T(c.g_effect[i]);
+        gf_.floor(k) = T(kappa * floor[i]);
+        gf_.governed(k) = T(kappa * gov[i]);
+        gf_.any = gf_.any || gf_.governed(k) > T(0);
+      }
     }
     for (std::size_t i = 0; i < 4; ++i) g_effect_(static_cast<Eigen::Index>(i)) = T(threshold_[i]);
     for (std::size_t i = 0; i < kActuators; ++i) g_actuator_(static_cast<Eigen::Index>(i)) = T(c.g_actuator_rad[i]);
@@ -193,8 +259,30 @@ template <typename T> class CommandTrigger {
     since_event_ = 0;
   }
 
-  /// The effect thresholds in force (the configured ones, raised to the noise floor's rule).
+  /// The flight-path governors' slopes this step (FlightPathGovernor::Output: 1 inside the exact zone, towards 0
+  /// when saturated): the pitch and yaw thresholds become max(g, kappa sqrt(floor^2 + ((1 - s) governed)^2)).
+  /// Nothing changes without velocity noise or governors (or in a constrained-flash build). O(1).
+  void governed(T pitch_share, T yaw_share) noexcept {
+    if constexpr (kConstrainedFlash) {
+      (void)pitch_share;
+      (void)yaw_share;
+    } else {
+      if (!gf_.any) return;
+      using std::hypot;
+      const T share[2] = {pitch_share, yaw_share};
+      for (Eigen::Index i = 1; i < 3; ++i) {
+        const T weight = std::clamp(T(1) - share[i - 1], T(0), T(1));
+        g_effect_(i) = std::max(gf_.configured(i), hypot(gf_.floor(i), weight * gf_.governed(i)));
+      }
+    }
+  }
+
+  /// The effect thresholds in force with the governors in their exact zones (the configured ones, raised to the
+  /// noise floor's rule), and with both saturated (raised further by governed_noise()).
   [[nodiscard]] const std::array<double, 4>& effect_thresholds() const noexcept { return threshold_; }
+  [[nodiscard]] const std::array<double, 4>& governed_effect_thresholds() const noexcept { return governed_threshold_; }
+  /// The effect thresholds of the last update() (rad/s^2, rad/s^2, rad/s^2, m/s^2).
+  [[nodiscard]] const Vec4<T>& thresholds_now() const noexcept { return g_effect_; }
   [[nodiscard]] std::uint32_t min_interval_periods() const noexcept { return min_periods_; }
 
  private:
@@ -242,7 +330,8 @@ template <typename T> class CommandTrigger {
   T residual_;
   Vec4<T> bound_ = Vec4<T>::Zero();
   std::uint8_t refreshed_ = 0;
-  std::array<double, 4> threshold_{};
+  std::array<double, 4> threshold_{}, governed_threshold_{};
+  [[no_unique_address]] std::conditional_t<kConstrainedFlash, NoGovernedFloor, GovernedFloor<T>> gf_{};
   std::uint32_t since_event_ = 0;
   bool primed_ = false;
   Vec5<T> sent_ = Vec5<T>::Zero();

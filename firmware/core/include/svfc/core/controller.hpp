@@ -589,10 +589,12 @@ template <typename T> class Controller {
     }
   }
 
-  /// The governed reference into governed_; returns the pitch share (flight_path.hpp).
+  /// The governed reference into governed_, the governors' slopes to the trigger (CommandTrigger::governed()); returns
+  /// the pitch share (flight_path.hpp).
   [[gnu::noinline]] T govern(const Reference<T>& ref_in, const Measurement<T>& m) noexcept {
     const typename FlightPathGovernor<T>::Output g = governor_.apply(ref_in, m.euler_rad, m.v_body_m_s, m.w_body_m_s);
     governed_ = g.reference;
+    commands_.governed(g.pitch_share, g.yaw_share);
     return g.pitch_share;
   }
 

@@ -29,6 +29,7 @@ template <typename T> class FlightPathGovernor {
   struct Output {
     Reference<T> reference;  ///< The governed (flyable) reference.
     T pitch_share;           ///< d x_r / d x_d of pitch: 1 inside the exact zone.
+    T yaw_share;             ///< The same of yaw.
     T path_pitch_rad, path_heading_rad;
   };
 
@@ -68,7 +69,7 @@ template <typename T> class FlightPathGovernor {
     chi_dot_ += filter_ * (wrap_pi(chi - chi_prev_) / dt_ - chi_dot_);
     gamma_prev_ = gamma;
     chi_prev_ = chi;
-    Output out{in, T(1), gamma, chi};
+    Output out{in, T(1), T(1), gamma, chi};
     if (btt_) {
       // Turn the path towards psi_d: a heading rate, the bank angle that makes it (tan phi = V chi_dot / g),
       // through a critically damped second-order filter that supplies the roll reference's derivatives.
@@ -82,7 +83,7 @@ template <typename T> class FlightPathGovernor {
       out.reference.x1d_ddot_rad_s2.x() += acc;
     }
     if (pitch_) out.pitch_share = govern(out.reference, 1, gamma, gamma_dot_);
-    if (yaw_) (void)govern(out.reference, 2, chi, chi_dot_);
+    if (yaw_) out.yaw_share = govern(out.reference, 2, chi, chi_dot_);
     return out;
   }
 

@@ -12,8 +12,9 @@
 // | 0x0A8       | ACT_CRV_CAV        | 8   | the predicted hold's command curve (trigger.hold = predicted):   |
 // | 0x0A9-0x0AC | ACT_CRV_FIN1..4    |     | age 16|6 unsigned (periods since the curve began, 0..63),         |
 // |             |                    |     | deflection_rad 22|17 (u0, LSB 1e-5 rad, +-0.65535 rad),           |
-// |             |                    |     | delta_mid 39|12 (u(T/2) - u0, LSB 1e-4 rad, +-0.2047 rad),        |
-// |             |                    |     | delta_end 51|13 (u(T) - u0, LSB 1e-4 rad, +-0.4095 rad)           |
+// |             |                    |     | delta_mid 39|12 (u(T/2) - u0), delta_end 51|13 (u(T) - u0):      |
+// |             |                    |     | LSB 2.5e-5 rad (+-0.051175, +-0.102375 rad) with flag bit 5 set,  |
+// |             |                    |     | else 1e-4 rad (+-0.2047, +-0.4095 rad)                            |
 // | 0x0B0       | ACT_FB_CAV         | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad (measured)   |
 // | 0x0B1-0x0B4 | ACT_FB_FIN1..4     | 5   | deflection_rad (the fin's measured deflection)                  |
 // | 0x110       | SENS_ATTITUDE      | 8   | phi 16|20, theta 36|20, LSB 1e-5 rad, +-5.24287 rad;            |
@@ -28,15 +29,19 @@
 // | 0x1F0       | FC_STATUS          | 8   | status u8, mode u8, events u16, rx_rejected u16                 |
 // The most negative raw value of a signed field (0x8000 for 16 bits, -2^23 for 24, -2^19 for 20, -2^13 for 14) is "not
 // available" and always rejected. Actuator flag bit 4: keepalive (a repeat of the held command, not a new
-// event). Sensor flag bit 4: a value was saturated at the range limit. Actuator feedback (ACT_FB, sent by
-// each actuator node at its own rate, optional) flag bit 4: the actuator is at its travel stop; bit 5: the
-// node has gone to neutral after its command timeout (it holds no command from the firmware).
-// ACT_CRV carries what the actuator follows until its next frame under the predicted hold (docs/model.md
+// event); ACT_CRV flag bit 5: the points are on the fine grid. Sensor flag bit 4: a value was saturated at the range
+// limit. Actuator feedback (ACT_FB, sent by each actuator node at its own rate, optional) flag bit 4: the actuator is
+// at its travel stop; bit 5: the node has gone to neutral after its command timeout (it holds no command from the
+// firmware). ACT_CRV carries what the actuator follows until its next frame under the predicted hold (docs/model.md
 // 4.12): the quadratic through u0, u0 + delta_mid at T/2 and u0 + delta_end at T, i.e. u = u0 + b s + c s^2
 // with b = (4 delta_mid - delta_end) / T and c = 2 (delta_end - 2 delta_mid) / T^2, within travel, s =
 // min((age + periods since the frame arrived) dt, T); dt and the span T (trigger.hold_span_s, at most 63
-// periods) are configured on both sides. Points rather than coefficients: at 1e-4 rad the curve's error stays
-// within 1e-4 rad over the span, which a slope and a curvature in the same 25 bits do not reach. A keepalive or
+// periods) are configured on both sides. Points rather than coefficients: on the grid the curve's error stays
+// within the LSB over the span, which a slope and a curvature in the same 25 bits do not reach. Two grids, flag
+// bit 5 (fine points) telling which: 2.5e-5 rad whenever both points fit its range, the usual case (a change of
+// 0.1 rad over a 40 ms span is 2.6 rad/s), else 1e-4 rad, whose range covers the slew rate over the longest
+// span; the trigger compares with the curve as sent, so the grid's rounding seeds events (at 1e-4 rad alone the
+// bus fired 0.3-0.7 points of the steps more than the unrounded curve, docs/sensing.md). A keepalive or
 // a frame retried after a missed deadline repeats the same curve with its age, so it lands where the first
 // would have been. Under that hold every frame to an actuator is an ACT_CRV (an actuator has one alive-counter
 // sequence, whichever of its two IDs a frame uses); its deflection field is 17 bits because the curve needs the room (a
@@ -90,7 +95,8 @@ inline constexpr unsigned kVelocityBits = 14;
 inline constexpr unsigned kSampleSeqBits = 8;
 /// ACT_CRV's fields (from bit 16, back to back: 6 + 17 + 12 + 13 = 48).
 inline constexpr unsigned kCurveAgeBits = 6, kCurveDeflectionBits = 17, kCurveMidBits = 12, kCurveEndBits = 13;
-inline constexpr double kCurvePointLsbRad = 1e-4;  ///< delta_mid and delta_end
+inline constexpr double kCurvePointLsbRad = 1e-4;        ///< delta_mid and delta_end, the coarse grid
+inline constexpr double kCurveFinePointLsbRad = 2.5e-5;  ///< the fine grid (flag kFlagFinePoints)
 inline constexpr std::uint8_t kCurveMaxAge = (1U << kCurveAgeBits) - 1U;
 /// The raw value "not available" of a 16-bit field (every signed field: -2^(width-1)).
 inline constexpr std::int16_t kRawNotAvailable = -32768;
@@ -101,6 +107,7 @@ inline constexpr std::int16_t kRawNotAvailable = -32768;
 inline constexpr std::int32_t kRawMax = raw_max(16);
 
 inline constexpr std::uint8_t kFlagKeepalive = 0x1;  ///< Actuator frames (flags nibble bit 0).
+inline constexpr std::uint8_t kFlagFinePoints = 0x2;  ///< ACT_CRV: delta_mid and delta_end at kCurveFinePointLsbRad.
 inline constexpr std::uint8_t kFlagSaturated = 0x1;  ///< Sensor frames.
 inline constexpr std::uint8_t kFlagAtTravel = 0x1;   ///< Actuator feedback: at the travel stop.
 inline constexpr std::uint8_t kFlagTimedOut = 0x2;   ///< Actuator feedback: gone to neutral on its timeout.
@@ -210,6 +217,16 @@ inline constexpr std::uint8_t kNoFailedActuator = 0, kSeveralFailedActuators = 7
   return static_cast<std::uint8_t>(1U + i);
 }
 
+/// True when ACT_CRV carries these points on its fine grid: both round into its fields. O(1).
+[[nodiscard]] bool curve_points_fine(double delta_mid_rad, double delta_end_rad) noexcept;
+
+/// The quadratic u(s) = u0 + b s + c s^2 of an ACT_CRV over its span T (> 0; the header's formula): b = (4 mid -
+/// end) / T, c = 2 (end - 2 mid) / T^2. A span that is not positive gives the flat curve. O(1).
+struct CurveCoefficients {
+  double slope_rad_s = 0.0, curvature_rad_s2 = 0.0;
+};
+[[nodiscard]] CurveCoefficients coefficients(const ActuatorCurve& m, double span_s) noexcept;
+
 /// The raw value (in LSB of kDeflectionLsbRad, rounded to nearest) that an ACT_CMD frame carries for the
 /// deflection: what a receiver applies, so that a sender can tell whether a new command changes anything.
 /// invalid_argument when not finite, out_of_range outside +-83.88607 rad (the same checks as encode()). O(1).
@@ -219,8 +236,9 @@ inline constexpr std::uint8_t kNoFailedActuator = 0, kSeveralFailedActuators = 7
 /// invalid_argument when index > 4 or the value is not finite; out_of_range outside +-83.88607 rad (24 bits).
 [[nodiscard]] Status encode(const ActuatorCommand& m, std::uint8_t counter, CanFrame& out) noexcept;
 /// invalid_argument when index > 4, a value is not finite or the age is above 63; out_of_range when u0 or a
-/// delta is outside its field (+-0.65535, +-0.2047, +-0.4095 rad): a curve never saturates, the caller bounds
-/// it first. Values round to the nearest LSB.
+/// delta is outside the coarse grid's field (+-0.65535, +-0.2047, +-0.4095 rad): a curve never saturates, the
+/// caller bounds it first. The points go on the fine grid (kFlagFinePoints) when both round into its field, else
+/// on the coarse one (curve_points_fine()); values round to the nearest LSB.
 [[nodiscard]] Status encode(const ActuatorCurve& m, std::uint8_t counter, CanFrame& out) noexcept;
 /// invalid_argument when index > 4 or not finite; a deflection outside +-83.88607 rad saturates (at_travel set).
 [[nodiscard]] Status encode(const ActuatorFeedback& m, std::uint8_t counter, CanFrame& out) noexcept;
