@@ -35,6 +35,26 @@
 
 namespace svfc::core {
 
+/// The law's slopes at zero error on axis i (noise_floor()): d tau_i / d e1_i and d tau_i / d e2_i. O(1).
+struct LawSlopes {
+  double de1 = 0.0, de2 = 0.0;
+};
+[[nodiscard]] inline LawSlopes law_slopes(const ControllerConfig& c, std::size_t i) noexcept {
+  const double gain = c.event_gain ? 1.0 + c.a_et : 1.0;
+  const double chi1 = c.effective_chi1();
+  const double reach = c.chi2[i] + c.chi3[i] / c.boundary_layer + chi1 * chi1 / c.varsigma;
+  return {gain * c.p[i] * reach, gain * (c.p[i] + reach)};
+}
+
+/// The lag compensation's lead: the largest lag over lag_target_s (1 without lag compensation). O(actuators).
+[[nodiscard]] inline double lag_lead(const ControllerConfig& c) noexcept {
+  double lead = 1.0;
+  for (double lag : c.limits.lag_s) {
+    if (c.lag_target_s > 0.0 && c.lag_target_s < lag) lead = std::max(lead, lag / c.lag_target_s);
+  }
+  return lead;
+}
+
 /// The standard deviation of the command effect (roll, pitch, yaw rad/s^2, heave m/s^2) that the noise left on
 /// the conditioned measurements produces, through the law linearised at zero error and the lag compensation:
 ///   d tau_i / d e2_i = G (P_i + chi2_i + chi3_i / boundary_layer + chi1^2 / varsigma)   (N, S and the reaching
@@ -44,17 +64,11 @@ namespace svfc::core {
 ///   compensation). The sign switching term has no finite slope: it counts as boundary_layer's. The
 ///   observer's response to the noise is left out (the rule's kappa covers it: docs/model.md 4.12). O(1).
 [[nodiscard]] inline std::array<double, 4> noise_floor(const ControllerConfig& c, const ConditioningGains& g) noexcept {
-  const double gain = c.event_gain ? 1.0 + c.a_et : 1.0;
-  const double chi1 = c.effective_chi1();
-  double lead = 1.0;
-  for (double lag : c.limits.lag_s) {
-    if (c.lag_target_s > 0.0 && c.lag_target_s < lag) lead = std::max(lead, lag / c.lag_target_s);
-  }
+  const double lead = lag_lead(c);
   std::array<double, 4> out{};
   for (std::size_t i = 0; i < kAxes; ++i) {
-    const double reach = c.chi2[i] + c.chi3[i] / c.boundary_layer + chi1 * chi1 / c.varsigma;
-    const double de2 = gain * (c.p[i] + reach), de1 = gain * c.p[i] * reach;
-    const double a = de2 * g.rate_sigma[i], b = de1 * g.attitude_sigma[i];
+    const LawSlopes d = law_slopes(c, i);
+    const double a = d.de2 * g.rate_sigma[i], b = d.de1 * g.attitude_sigma[i];
     out[i] = lead * std::sqrt(a * a + b * b);
   }
   out[3] = c.heave.enabled ? lead * c.heave.k_w * g.velocity_sigma : 0.0;
@@ -91,17 +105,11 @@ namespace svfc::core {
   }
   const double sigma_angle = sigma_y * std::sqrt(k / (2.0 - k)) / v;
   const double sigma_rate = sigma_y * alpha * k / (dt * v) * std::sqrt(sum);
-  const double gain = c.event_gain ? 1.0 + c.a_et : 1.0;
-  const double chi1 = c.effective_chi1();
-  double lead = 1.0;
-  for (double lag : c.limits.lag_s) {
-    if (c.lag_target_s > 0.0 && c.lag_target_s < lag) lead = std::max(lead, lag / c.lag_target_s);
-  }
+  const double lead = lag_lead(c);
   for (std::size_t i = 1; i < kAxes; ++i) {
     if (!(i == 1 ? c.governor.pitch : c.governor.yaw)) continue;
-    const double reach = c.chi2[i] + c.chi3[i] / c.boundary_layer + chi1 * chi1 / c.varsigma;
-    const double de2 = gain * (c.p[i] + reach), de1 = gain * c.p[i] * reach;
-    out[i] = lead * std::hypot(de1 * sigma_angle, de2 * sigma_rate);
+    const LawSlopes d = law_slopes(c, i);
+    out[i] = lead * std::hypot(d.de1 * sigma_angle, d.de2 * sigma_rate);
   }
   return out;
 }
