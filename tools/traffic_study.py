@@ -17,7 +17,7 @@ Each scenario also gets its periodic run (--no-trigger): the reference for the a
 "Actuator frames" are triggered + keepalive frames in percent of the periodic baseline (5 per step); "RMS
 error" is the RMS over t >= 1 s of the attitude error vector, sqrt(rms_phi^2 + rms_theta^2 + rms_psi^2), in
 degrees, from the sweep rows. The table gives, per sweep, the point with the fewest frames whose RMS is
-within 1.2x the periodic run's (the acceptance of issue 8), and the same with the pitch RMS within 1.2x as
+within 1.2x the periodic run's (docs/traffic.md's goal: at most 5 % of the periodic frames at that RMS), and the same with the pitch RMS within 1.2x as
 well (pitch is the commanded axis of pitch-sine; in pitch-sine-dist the norm is dominated by a yaw drift of
 2.2 deg that no trigger setting changes). The plots show the norm. Writes OUT_DIR/<sweep>.csv (the sweep rows), OUT_DIR/results.md (the tables of
 docs/traffic.md) and one PNG per scenario in --img.
@@ -35,7 +35,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 PAPER_EXECUTION_PERCENT = 17.39  # the paper's execution frequency (Sec. 4.1: 82.61 % fewer executions)
-ACCEPT_FRAMES_PERCENT = 5.0  # issue 8's acceptance: actuator frames <= 5 % of periodic
+ACCEPT_FRAMES_PERCENT = 5.0  # docs/traffic.md's goal: actuator frames <= 5 % of periodic
 ACCEPT_RMS_FACTOR = 1.2  # ... at an RMS error <= 1.2 x the periodic run's
 
 SWEEPS = {

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The constrained allocation (control_allocation.hpp) against values derived from its inputs: the
-// effectiveness matrix entry by entry from MODEL.md's C1, C2 (hand values below), a small crafted matrix whose
+// effectiveness matrix entry by entry from docs/model.md 2.1's C1, C2 (hand values below), a small crafted matrix whose
 // prioritized allocation is worked out by hand, and properties any prioritized allocation must have
 // (PX4-style): an unsaturated demand is met exactly with the minimum-norm input, a saturated one serves
 // the axes in priority order, never leaves travel, and achieves E u = diag(achieved) demand.

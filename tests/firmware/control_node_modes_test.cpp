@@ -566,7 +566,7 @@ TEST(ControlNodeModes, TheRecoveryCommandIsTheFirstCommandOfAFreshNode) {
   // The reset contract (docs/model.md 5.3, 5.5): recovery restarts the controller, so its first step commands
   // exactly what a node that never ran commands from the same sample at the same step. With a slew limit of
   // 2 rad/s (2 mrad per 1 ms period) and a sample 0.1 rad off, that first command is one period's slew from
-  // neutral on at least one actuator: not 0 (the former defect clamped it to a budget of zero periods).
+  // neutral on at least one actuator: not 0 (a budget of zero periods would clamp it there).
   core::ControllerConfig cfg{};
   cfg.limits.slew_rad_s = {2.0, 2.0, 2.0, 2.0, 2.0};
   cfg.limits.travel_rad = {0.3, 0.3, 0.3, 0.3, 0.3};

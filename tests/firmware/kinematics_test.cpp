@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Euler kinematics (firmware/model kinematics.hpp) against independent derivations: dH/dt against a central
-// finite difference of H along a trajectory of (phi, theta), H against MODEL.md's formula written here,
+// finite difference of H along a trajectory of (phi, theta), H against docs/model.md 1.3's formula written here,
 // H^-1 H = I, R_be orthonormal with det +1, and H consistent with R_be (dR/dt = R [omega]x for
 // X1_dot = H omega). None of the expected values comes from the code under test.
 #include <gtest/gtest.h>
@@ -18,7 +18,7 @@ using V3 = Vec3<double>;
 
 constexpr double kHalfPi = 1.57079632679489661923;
 
-/// MODEL.md "Control model": H written out from the sheet, independently of kinematics.hpp.
+/// docs/model.md 3.1: H written out from the sheet, independently of kinematics.hpp.
 M3 sheet_h(double phi, double theta) {
   M3 h;
   h << 1.0, std::sin(phi) * std::tan(theta), std::cos(phi) * std::tan(theta),  //
@@ -121,7 +121,8 @@ TEST(Kinematics, InverseTimesHIsIdentityEverywhereAwayFromTheSingularity) {
     }
   }
   // At the singular pitch itself H^-1 stays finite (it is H that blows up): theta = pi/2 gives
-  // H^-1 = [[1, 0, -1], [0, cos phi, 0], [0, -sin phi, 0]] (the rows of MODEL.md's inverse with cos theta = 0).
+  // H^-1 = [[1, 0, -1], [0, cos phi, 0], [0, -sin phi, 0]] (the rows of docs/model.md 1.3's inverse with cos theta =
+  // 0).
   const M3 hs = euler_rate_matrix_inverse(0.3, kHalfPi);
   EXPECT_TRUE(hs.allFinite());
   EXPECT_NEAR(hs(0, 2), -1.0, 1e-15);

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The control law, the observer and one whole Controller::step against values worked out independently of
 // the code under test: hand arithmetic (intermediate numbers in the comments, evaluated with 30-digit
-// arithmetic), MODEL.md's formulas written out again here, and closed-loop bounds derived analytically.
+// arithmetic), docs/model.md's formulas written out again here, and closed-loop bounds derived analytically.
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>  // determinant(), inverse(): defined in the LU module, not in Core
@@ -19,7 +19,7 @@ using V3 = Vec3<double>;
 using M3 = Mat3<double>;
 
 // ---------------------------------------------------------------------------------------------------------------
-// SlidingModeLaw::compute for one hand-computed input (MODEL.md "Terminal sliding mode control").
+// SlidingModeLaw::compute for one hand-computed input (docs/model.md 3.3).
 // Gains chosen so that every term has its own number: P = (2, 3, 4), Q = (0.5, 1.5, 2.5), g = 7/5,
 // chi2 = (5, 7, 11), chi3 = (0.25, 0.5, 0.75), a_et = 0.2, g_et = 0.04 -> chi1 = g_et / (1 - a_et) = 0.05,
 // varsigma = 0.1, boundary layer 0.5. Input: e1 = (0.5, -0.25, 0), e2 = (0.3, 0.2, -0.1), F = (1.5, -2, 0.25),
@@ -138,12 +138,12 @@ TYPED_TEST(LawHand, TauMovesByMinusTheGainPerUnitOfFAndOfZ2) {
 
 // ---------------------------------------------------------------------------------------------------------------
 // One whole Controller::step (and the two after it) for a hand-worked measurement, with the paper's default
-// gains and vehicle. Everything the step computes is written out here from MODEL.md; the numbers in the
+// gains and vehicle. Everything the step computes is written out here from docs/model.md; the numbers in the
 // comments are the 30-digit evaluation of the same formulas.
 
-/// MODEL.md "Control model" and "Forces and moments", written out independently of firmware/model.
+/// docs/model.md 3.1 and 2.4-2.8, written out independently of firmware/model.
 struct SheetModel {
-  // Parameters (MODEL.md "Parameters").
+  // Parameters (docs/model.md 2.1).
   double rn = 0.0191, r_tail = 0.0508, len = 1.8, lc = 1.09, speed = 75.0, jx = 0.0176, jy = 3.9561, jz = 3.9561;
   double rho = 1000.0, sigma = 0.03, cx0 = 0.82, n_fin = 0.5, rs = 0.10, immersion = 0.5;
   double lf() const { return len - lc; }
@@ -192,7 +192,8 @@ struct SheetModel {
   }
 };
 
-/// MODEL.md's law per axis with the paper's gains (P, Q, chi2, chi3, a_et = 0.1, chi1 = 0.01 / 0.9, vs = 0.01).
+/// docs/model.md 3.3's law per axis with the paper's gains (P, Q, chi2, chi3, a_et = 0.1, chi1 = 0.01 / 0.9, vs =
+/// 0.01).
 V3 sheet_tau(const V3& e1, const V3& e2, const V3& f, const V3& z2) {
   const double p[3] = {120, 90, 120}, q = 6, g = 1.4, chi2[3] = {250, 180, 180}, chi3[3] = {1, 0.5, 0.5};
   const double chi1 = 0.01 / 0.9, vs = 0.01;
@@ -372,7 +373,7 @@ TYPED_TEST(LawHand, OneControllerStepFromTheSheetsFormulas) {
 
 // Three steps with the same measurement: step 1 (t0) as above; its observer step from z(0) = (e2, 0, 0) has
 // z1 - e2 = 0, so z2 stays 0 and step 2's tau equals step 1's (no event: |tau - eta| = 0). Step 2's observer
-// step sees z1 - e2 = dt (eta + F) and moves z2; step 3's law uses that z2. Observer formulas of MODEL.md,
+// step sees z1 - e2 = dt (eta + F) and moves z2; step 3's law uses that z2. Observer formulas of docs/model.md 3.2,
 // k = (31, 311, 1001), a = (0.9, 0.8, 0.7), forward Euler with dt = 1 ms, written out here.
 // Hand values: after step 2, z2 = (0.191744117931, -0.046741693855, 0.006355312142);
 // tau(step 3) = (-554.575984144021, 368.915658789001, -98.549050736036); event test at step 3:
@@ -514,7 +515,7 @@ TEST(ObserverHand, ConvergesOnAKnownSignal) {
 // ---------------------------------------------------------------------------------------------------------------
 // Observer on versus z2 forced to zero, in a double integrator per axis e1'' = tau + d with a constant
 // disturbance d = (5, -3, 2) rad/s^2 (F = 0 known, H = I), the paper's gains, event gain off (with it the law
-// over-cancels by 10 % and leaves a bias the observer cannot see, MODEL.md "delicate"), zero-order hold at
+// over-cancels by 10 % and leaves a bias the observer cannot see, docs/model.md 3.3), zero-order hold at
 // dt = 1 ms, the plant integrated exactly (constant acceleration over the period).
 //
 // Without the observer, the steady state has e2 = 0, N = 0 and tau = -d, so the reaching law must supply d:

@@ -367,6 +367,23 @@ TEST(Dbc, AgreesWithTheCodec) {
   EXPECT_EQ(ranged, 5 + 5 * 5 + 5 + 8 + 8)
       << "five commanded deflections, five curves of five values (u0 and two points on each of two grids), five "
          "measured deflections, eight sensor values in classic frames and eight in FD";
+  // Every signed field's "not available" raw value (-2^(width-1), which every decoder rejects as
+  // value_not_available) is its value description "SNA", and no other value is.
+  const std::regex sna(R"(VAL_ (\d+) (\w+) (-?\d+) "SNA" ;)");
+  std::map<std::pair<std::uint32_t, std::string>, long> sna_of;
+  for (std::sregex_iterator it(text.begin(), text.end(), sna), end; it != end; ++it)
+    sna_of[{static_cast<std::uint32_t>(std::stoul((*it)[1])), (*it)[2]}] = std::stol((*it)[3]);
+  std::size_t signed_fields = 0;
+  for (const auto& [id, fr] : frames) {
+    for (const auto& [name, sig] : fr.second) {
+      if (!sig.is_signed) continue;
+      ++signed_fields;
+      const auto at = sna_of.find({id, name});
+      ASSERT_NE(at, sna_of.end()) << id << " " << name << " has no SNA value";
+      EXPECT_EQ(at->second, -(1L << (sig.len - 1))) << id << " " << name;
+    }
+  }
+  EXPECT_EQ(sna_of.size(), signed_fields) << "an SNA value for a signal that is not signed";
   EXPECT_EQ(frames.at(kFirmwareStatusId).first, kStatusLen);
   for (const auto& [id, fr] : frames) {
     if (id == kSensorAuthId) continue;  // freshness and MAC, no E2E header

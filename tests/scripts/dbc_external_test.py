@@ -44,6 +44,16 @@ check(set(loaded) == set(declared), f"messages: file {sorted(declared)}, canmatr
 for mid, names in declared.items():
     check(sorted(loaded.get(mid, [])) == sorted(names), f"message {mid:#x}: file {names}, canmatrix {loaded.get(mid)}")
 n_signals = sum(len(v) for v in declared.values())
+# Every signed signal's "not available" raw value, -2^(width-1), is a value description "SNA" (VAL_ keys are raw
+# values; canmatrix keeps them as written).
+n_sna = 0
+for fr in db.frames:
+    for sg in fr.signals:
+        if sg.is_signed:
+            n_sna += 1
+            check(sg.values == {-(1 << (sg.size - 1)): "SNA"},
+                  f"{fr.name}.{sg.name}: value descriptions {sg.values}, expected SNA at {-(1 << (sg.size - 1))}")
+check(n_sna == len(re.findall(r'"SNA"', text)), f"{n_sna} signed signals, {len(re.findall(chr(34) + 'SNA', text))} SNA")
 
 
 def decode(mid, data):
@@ -86,4 +96,5 @@ if failures:
     for f in failures:
         print("FAIL:", f)
     sys.exit(1)
-print(f"canmatrix loads all {len(declared)} messages and {n_signals} signals of {path} and decodes the golden frames")
+print(f"canmatrix loads all {len(declared)} messages and {n_signals} signals of {path} ({n_sna} with their SNA value) "
+      "and decodes the golden frames")

@@ -27,9 +27,8 @@ SimConfig config(const Scenario& sc, std::vector<std::pair<std::string, std::str
 // Bounds over the values measured on x86-64 (double, paper defaults), written next to each: per axis about 3x
 // the measured tracking error (the full plant's event sequence is chaotic in the plant step, so statistics
 // move between platforms, never by factors), and the trigger ratio within +-0.05 of the measured 0.391 (the
-// paper's 17.39 % is not reproduced: docs/reproduction.md). The former bounds (0.005 rad rms, 0.01 rad max,
-// ratio < 0.6, more than 10 events) were 40-90x the roll and pitch errors; "minimum inter-event time >= dt"
-// held by construction (one event per control step at most) and is gone.
+// paper's 17.39 % is not reproduced: docs/reproduction.md). Looser bounds (0.005 rad rms, 0.01 rad max, ratio
+// < 0.6) would be 40-90x the roll and pitch errors and catch nothing.
 TEST(ClosedLoop, Paper41ConvergesWithTheTriggerWellBelowOne) {
   const Scenario& sc = find_scenario("paper-4.1");
   long rows = 0;
@@ -44,7 +43,7 @@ TEST(ClosedLoop, Paper41ConvergesWithTheTriggerWellBelowOne) {
   EXPECT_EQ(s.steps, 10000);
   EXPECT_EQ(rows, 10000);
   // Measured rms (5.50e-5, 1.30e-4, 2.05e-3), max (1.22e-4, 2.80e-4, 2.87e-3) rad. Bounds 3x, except the yaw
-  // rms, which keeps its former 0.005 (2.4x: yaw is the axis the tail alone steers, MODEL.md "delicate").
+  // rms bound, 0.005 (2.4x: yaw is the axis the tail alone steers, docs/flight.md 6).
   const double rms_bound[3] = {3 * 5.50e-5, 3 * 1.30e-4, 0.005}, max_bound[3] = {3 * 1.22e-4, 3 * 2.80e-4, 3 * 2.87e-3};
   for (int i = 0; i < 3; ++i) {
     EXPECT_LT(s.rms_error_after_1s(i), rms_bound[i]) << "axis " << i;

@@ -209,7 +209,7 @@ TEST_P(FlyableScenario, WithTheRealSensorsConfigurationTheBusCarriesAtMostThreeP
 }
 
 TEST(Flight, ThePapersGainsWithLimitsConfiguredStillNeverCommandOutsideThem) {
-  // The paper's law demands hundreds of degrees with the servo (issue 13); with limits.* set the firmware
+  // The paper's law demands hundreds of degrees with the servo (docs/flight.md 2); with limits.* set the firmware
   // clamps every command, even while the loop is lost (it diverges: the steps before are checked).
   const Scenario& sc = find_scenario("paper-4.1");
   SimConfig c{};

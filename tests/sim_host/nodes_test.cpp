@@ -168,7 +168,7 @@ TEST(ActuatorNodes, PositionReportsOnTheirPeriod) {
 
 TEST(ActuatorNodes, AcceptLimitIsEachActuatorsTravel) {
   // The flyable travel (cavitator 0.349 rad, fins 0.436 rad): a command frame beyond an actuator's travel is
-  // out_of_range whoever sent it (issue 9: a random frame once took fin 1 to 31.7 rad); at the travel, and
+  // out_of_range whoever sent it (a random frame at 31.7 rad is well inside the 24-bit field); at the travel, and
   // the half LSB (5e-6 rad) a clamped command may round past it, it is applied. An explicit lower limit stays.
   ActuatorNodeConfig base;
   base.accept_limit_rad[4] = 0.1;
@@ -183,7 +183,8 @@ TEST(ActuatorNodes, AcceptLimitIsEachActuatorsTravel) {
   EXPECT_EQ(nodes.handle(cmd(0, 0.35, 0), 0.0), ActuatorNodes::Outcome::rejected) << "the cavitator's travel";
   EXPECT_EQ(nodes.handle(cmd(0, 0.349, 0), 0.0), ActuatorNodes::Outcome::accepted);
   EXPECT_EQ(nodes.handle(cmd(4, 0.2, 0), 0.0), ActuatorNodes::Outcome::rejected);
-  EXPECT_EQ(nodes.handle(cmd(2, 31.7, 0), 0.0), ActuatorNodes::Outcome::rejected) << "the forged frame of issue 9";
+  EXPECT_EQ(nodes.handle(cmd(2, 31.7, 0), 0.0), ActuatorNodes::Outcome::rejected)
+      << "a forged frame far beyond the travel";
   EXPECT_EQ(nodes.counters().rejects.of(svfc::Status::out_of_range), 4u);
   EXPECT_NEAR(nodes.command_rad()(1), -0.436, 1e-12);
   EXPECT_NEAR(nodes.command_rad()(0), 0.349, 1e-12);

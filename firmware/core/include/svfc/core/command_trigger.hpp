@@ -86,7 +86,8 @@ struct LawSlopes {
 /// (noise_floor()): sigma_i = lead G sqrt((d tau_i / d e1_i sigma_angle)^2 + (d tau_i / d e2_i sigma_rate)^2);
 /// 0 on an axis without a governor and without velocity noise. The path angle's attitude share (d chi / d psi =
 /// 1) is not added: the governed error psi - chi loses it, and noise_floor() counts it in full. Roll and heave:
-/// 0. Cost: the impulse response summed until it has decayed, about 30 / min(K, alpha) terms; at construction.
+/// 0. Cost: the impulse response summed until it has decayed, 60 / min(K, alpha) terms (at most 1e7); at
+/// construction.
 [[nodiscard]] inline std::array<double, 4> governed_noise(const ControllerConfig& c,
                                                           const ConditioningGains& g) noexcept {
   std::array<double, 4> out{};

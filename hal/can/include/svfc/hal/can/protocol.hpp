@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The svfc CAN protocol: frame IDs, layouts, fixed-point scaling, CRC-8 and alive counter.
-// hal/can/svfc.dbc describes exactly these frames; tests/hal/dbc_test.cpp keeps the two in agreement.
+// hal/can/svfc.dbc describes exactly these frames; Dbc.AgreesWithTheCodec (tests/hal/protocol_test.cpp) keeps the
+// two in agreement.
 //
 // Every frame: byte 0 = CRC-8 SAE J1850 over the data ID (CAN ID low byte, then high byte) and bytes
 // 1..len-1 (as AUTOSAR E2E profile 1); byte 1 bits 0-3 = alive counter (0..15, +1 per frame per ID),
@@ -8,7 +9,7 @@
 //
 // | ID          | frame              | len | signals (bit start|width, two's complement unless noted)      |
 // | 0x0A0       | ACT_CMD_CAV        | 5   | deflection_rad 16|24, LSB 1e-5 rad, +-83.88607 rad              |
-// | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 4   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)           |
+// | 0x0A1-0x0A4 | ACT_CMD_FIN1..4    | 5   | deflection_rad (fins 1 top, 2 stbd, 3 bottom, 4 port)           |
 // | 0x0A8       | ACT_CRV_CAV        | 8   | the predicted hold's command curve (trigger.hold = predicted):   |
 // | 0x0A9-0x0AC | ACT_CRV_FIN1..4    |     | age 16|6 unsigned (periods since the curve began, 0..63),         |
 // |             |                    |     | deflection_rad 22|17 (u0, LSB 1e-5 rad, +-0.65535 rad),           |
@@ -28,30 +29,29 @@
 // |             |                    |     | sample_seq 152|8 unsigned                                       |
 // | 0x1F0       | FC_STATUS          | 8   | status u8, mode u8, events u16, rx_rejected u16                 |
 // The most negative raw value of a signed field (0x8000 for 16 bits, -2^23 for 24, -2^19 for 20, -2^13 for 14) is "not
-// available" and always rejected. Actuator flag bit 4: keepalive (a repeat of the held command, not a new
-// event); ACT_CRV flag bit 5: the points are on the fine grid. Sensor flag bit 4: a value was saturated at the range
-// limit. Actuator feedback (ACT_FB, sent by each actuator node at its own rate, optional) flag bit 4: the actuator is
-// at its travel stop; bit 5: the node has gone to neutral after its command timeout (it holds no command from the
-// firmware). ACT_CRV carries what the actuator follows until its next frame under the predicted hold (docs/model.md
-// 4.12): the quadratic through u0, u0 + delta_mid at T/2 and u0 + delta_end at T, i.e. u = u0 + b s + c s^2
-// with b = (4 delta_mid - delta_end) / T and c = 2 (delta_end - 2 delta_mid) / T^2, within travel, s =
-// min((age + periods since the frame arrived) dt, T); dt and the span T (trigger.hold_span_s, at most 63
-// periods) are configured on both sides. Points rather than coefficients: on the grid the curve's error stays
-// within the LSB over the span, which a slope and a curvature in the same 25 bits do not reach. Two grids, flag
-// bit 5 (fine points) telling which: 2.5e-5 rad whenever both points fit its range, the usual case (a change of
-// 0.1 rad over a 40 ms span is 2.6 rad/s), else 1e-4 rad, whose range covers the slew rate over the longest
-// span; the trigger compares with the curve as sent, so the grid's rounding seeds events (at 1e-4 rad alone the
-// bus fired 0.3-0.7 points of the steps more than the unrounded curve, docs/sensing.md). A keepalive or
-// a frame retried after a missed deadline repeats the same curve with its age, so it lands where the first
-// would have been. Under that hold every frame to an actuator is an ACT_CRV (an actuator has one alive-counter
-// sequence, whichever of its two IDs a frame uses); its deflection field is 17 bits because the curve needs the room (a
-// travel beyond 0.655 rad is refused with that hold). The feedback IDs sit between the commands and the sensors: a
-// command always wins arbitration, and a deflection sampled with a sensor sample leaves before it, so a receiver has it
-// when the sample completes. Why this packing (docs/traffic.md): the attitude LSB feeds the trigger through S = e2 + P
-// e1 (chi2 P = 30000 1/s^2 on roll), so the angles need 1e-5 rad (at 1e-4 rad the bus raised paper-4.1's trigger ratio
-// from 39.12 % to 58.04 %); the rates' 1 mrad/s does not (chi2 + P = 370 1/s). Three classic frames hold 144
-// bits: 3 x 20 (angles) + 3 x 16 (rates) + 2 x 14 (v, w) + 8 (sequence) = 144. psi therefore travels with
-// the velocities. The commands' LSB feeds the trigger too (through the plant: 1 mrad of fin is a sizeable
+// available" (the DBC's value description SNA) and always rejected. Actuator flag bit 4: keepalive (a repeat of the
+// held command, not a new event); ACT_CRV flag bit 5: the points are on the fine grid. Sensor flag bit 4: a value was
+// saturated at the range limit. Actuator feedback (ACT_FB, sent by each actuator node at its own rate, optional) flag
+// bit 4: the actuator is at its travel stop; bit 5: the node has gone to neutral after its command timeout (it holds no
+// command from the firmware). ACT_CRV carries what the actuator follows until its next frame under the predicted hold
+// (docs/model.md 4.12): the quadratic through u0, u0 + delta_mid at T/2 and u0 + delta_end at T, i.e. u = u0 + b s + c
+// s^2 with b = (4 delta_mid - delta_end) / T and c = 2 (delta_end - 2 delta_mid) / T^2, within travel, s = min((age +
+// periods since the frame arrived) dt, T); dt and the span T (trigger.hold_span_s, at most 63 periods) are configured
+// on both sides. Points rather than coefficients: on the grid the curve's error stays within the LSB over the span,
+// which a slope and a curvature in the same 25 bits do not reach. Two grids, flag bit 5 (fine points) telling
+// which: 2.5e-5 rad whenever both points fit its range, the usual case (a change of 0.1 rad over a 40 ms span is 2.6
+// rad/s), else 1e-4 rad, whose range covers the slew rate over the longest span; the trigger compares with the curve as
+// sent, so the grid's rounding seeds events (at 1e-4 rad alone the bus fired 0.3-0.7 points of the steps more than the
+// unrounded curve, docs/sensing.md). A keepalive or a frame retried after a missed deadline repeats the same curve with
+// its age, so it lands where the first would have been. Under that hold every frame to an actuator is an ACT_CRV (an
+// actuator has one alive-counter sequence, whichever of its two IDs a frame uses); its deflection field is 17 bits
+// because the curve needs the room (a travel beyond 0.655 rad is refused with that hold). The feedback IDs sit between
+// the commands and the sensors: a command always wins arbitration, and a deflection sampled with a sensor sample leaves
+// before it, so a receiver has it when the sample completes. Why this packing (docs/traffic.md): the attitude LSB feeds
+// the trigger through S = e2 + P e1 (chi2 P = 30000 1/s^2 on roll), so the angles need 1e-5 rad (at 1e-4 rad the bus
+// raised paper-4.1's trigger ratio from 39.12 % to 58.04 %); the rates' 1 mrad/s does not (chi2 + P = 370 1/s). Three
+// classic frames hold 144 bits: 3 x 20 (angles) + 3 x 16 (rates) + 2 x 14 (v, w) + 8 (sequence) = 144. psi therefore
+// travels with the velocities. The commands' LSB feeds the trigger too (through the plant: 1 mrad of fin is a sizeable
 // moment), so deflections have 1e-5 rad in 24 bits. The three sensor frames of one sample carry the same alive counter;
 // that is how a receiver groups them.
 // On a CAN FD bus (--can-fd) the sensor node sends the sample as one SENS_SAMPLE_FD frame instead of the three

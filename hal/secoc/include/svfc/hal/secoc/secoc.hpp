@@ -92,11 +92,11 @@ struct Profile {
          p.mac_bytes <= kMacBytes && p.window >= 1 && attempts(p) <= kMaxVerifyAttempts;
 }
 
-/// Actuator command (today 4 bytes: CRC-8, counter/flags, int16) + 1 byte freshness + 24-bit MAC = a full
-/// classic frame. Window 255: up to 255 consecutive lost commands are absorbed with one MAC per frame.
+/// A 4-byte payload + 1 byte freshness + 24-bit MAC = a full classic frame. Window 255: up to 255 consecutive
+/// lost frames are absorbed with one MAC per frame. (The secured ACT_CMD is hal/can/secured.hpp's
+/// kCommandProfile: its freshness byte takes the CRC's place.)
 inline constexpr Profile kActuatorProfile{1, 3, 255};
-/// The alternative README.md recommends once the codec drops the CRC-8 (the MAC subsumes it): 3-byte
-/// command + 1 byte freshness + 32-bit MAC.
+/// A 3-byte payload + 1 byte freshness + 32-bit MAC = a full classic frame.
 inline constexpr Profile kActuatorProfileWithoutCrc{1, 4, 255};
 /// Sensor sample authenticator (README.md): 16-bit freshness + 48-bit MAC over the sample's three frames,
 /// as an 8-byte classic frame of its own or as the tail of one 32-byte CAN FD frame. Window 1000 samples
