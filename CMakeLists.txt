@@ -16,6 +16,13 @@ option(SVFC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(SVFC_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ASan + UBSan; the fuzz preset)" OFF)
 
 include(cmake/warnings.cmake)
+# The Linux builds evaluate a * b + c as written (GCC fuses it by default wherever the target has FMA): the
+# host (x86-64's baseline has no FMA, so nothing changes there) and the aarch64 svfc then compute the same
+# double arithmetic but for Eigen's NEON kernels, which fuse by intrinsic (docs/pil.md). The bare-metal
+# image keeps the Cortex-M7's fused single-precision arithmetic.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_compile_options(-ffp-contract=off)
+endif()
 # The version and commit the programs report (--version, summary.json): regenerated at every build.
 set(SVFC_BUILD_INFO_DIR ${CMAKE_BINARY_DIR}/generated)
 add_custom_target(svfc_build_info_header

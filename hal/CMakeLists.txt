@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # hal/: the bus seam. include/ holds only interfaces (frame, bus, CRC); can/ the protocol codec and the
-# DBC that describes it; backends are siblings: socketcan/ (Linux), inprocess/ (tests).
+# DBC that describes it; backends are siblings: socketcan/ (Linux), slcan/ (a serial line), inprocess/ (tests).
 add_library(svfc_hal_api INTERFACE)
 target_include_directories(svfc_hal_api INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(svfc_hal_api INTERFACE svfc::common)
@@ -35,3 +35,10 @@ target_link_libraries(svfc_can_secured PUBLIC svfc::can_protocol svfc::secoc PRI
 svfc_warnings(svfc_can_secured)
 add_library(svfc::can_secured ALIAS svfc_can_secured)
 set(SVFC_SECOC_HAVE_MBEDTLS ${SVFC_SECOC_HAVE_MBEDTLS} PARENT_SCOPE)
+
+# SLCAN: a CAN bus over a serial line (the board's UART to Linux's slcan driver); no OS, builds everywhere.
+add_library(svfc_hal_slcan STATIC slcan/src/slcan.cpp)
+target_include_directories(svfc_hal_slcan PUBLIC slcan/include)
+target_link_libraries(svfc_hal_slcan PUBLIC svfc::hal_api PRIVATE svfc_embedded_flags)
+svfc_warnings(svfc_hal_slcan)
+add_library(svfc::hal_slcan ALIAS svfc_hal_slcan)

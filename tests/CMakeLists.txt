@@ -103,6 +103,11 @@ if(NOT SVFC_SANITIZE)
   target_include_directories(hal_secoc_no_alloc_tests PRIVATE support)
 endif()
 
+# SLCAN over a byte stream: the line codec and the bus (hal/slcan).
+svfc_test(hal_slcan_tests LABEL unit
+  SOURCES hal/slcan_test.cpp
+  LIBS svfc::hal_slcan)
+
 # The SocketCAN backend's error naming, which needs no interface.
 svfc_test(hal_socketcan_unit_tests LABEL unit
   SOURCES hal/socketcan_errno_test.cpp

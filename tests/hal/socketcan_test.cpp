@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // SocketCanBus over a real vcan0 (label hil: inside scripts/vcan-vm.sh, skipped where the kernel has no CAN):
-// the acceptance filters, the transmit deadline, error frames and bus-off, frames lost to a full receive
-// queue (SO_RXQ_OVFL), and the refusals of a closed bus and of frames it cannot carry. The IDs are this
+// the acceptance filters (the kernel's, and in user space without the SOL_CAN_RAW options), the transmit
+// deadline, error frames and bus-off, frames lost to a full receive queue (SO_RXQ_OVFL), and the refusals of a
+// closed bus and of frames it cannot carry. The IDs are this
 // file's own (0x3A0-0x3AF, 0x1ABCD000-), with filters wherever another test's traffic could interfere.
 #include <gtest/gtest.h>
 
@@ -55,19 +56,38 @@ int count(const std::vector<CanFrame>& got, std::uint32_t id, bool extended) {
   return n;
 }
 
+/// A raw socket puts an error frame (bus-off) on vcan0, as a controller's driver reports one.
+void put_bus_off_error_frame() {
+  const int s = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  ASSERT_GE(s, 0);
+  ifreq ifr{};
+  std::strncpy(ifr.ifr_name, "vcan0", IFNAMSIZ - 1);
+  ASSERT_EQ(::ioctl(s, SIOCGIFINDEX, &ifr), 0);
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifr.ifr_ifindex;
+  ASSERT_EQ(::bind(s, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  can_frame err{};
+  err.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF;
+  err.len = CAN_ERR_DLC;
+  ASSERT_EQ(::write(s, &err, sizeof err), static_cast<ssize_t>(sizeof err));
+  ::close(s);
+}
+
 /// A sender and a receiver on vcan0, the receiver filtered to `filter` (other tests' traffic kept out).
-void open_pair(SocketCanBus& tx, SocketCanBus& rx, const CanFilter& filter) {
+void open_pair(SocketCanBus& tx, SocketCanBus& rx, const CanFilter& filter, RxOptions raw = RxOptions::required) {
   ASSERT_EQ(tx.open("vcan0"), Status::ok);
-  ASSERT_EQ(rx.open("vcan0"), Status::ok);
+  ASSERT_EQ(rx.open("vcan0", nullptr, SocketCanOptions{.rx = raw}), Status::ok);
+  ASSERT_EQ(rx.rx_options(), raw != RxOptions::none) << "a real kernel grants every receive-side option";
   ASSERT_EQ(rx.set_filters(&filter, 1), Status::ok);
 }
 
-TEST(SocketCan, FiltersPassTheirIdsInTheirFormatOnly) {
-  REQUIRE_VCAN();
+/// The filters' semantics (can_bus.hpp), the same from the kernel (raw options) and in user space (none).
+void filters_pass_their_ids_in_their_format_only(RxOptions raw) {
   SocketCanBus tx, rx;
   // Base frames 0x3A0-0x3A3 only (mask 0x7FC): 0x3A4 and the extended 0x3A0 must not pass.
-  open_pair(tx, rx, CanFilter{0x3A0, 0x7FC, false});
-  if (HasFatalFailure()) return;
+  open_pair(tx, rx, CanFilter{0x3A0, 0x7FC, false}, raw);
+  if (::testing::Test::HasFatalFailure()) return;
   for (const CanFrame& f : {frame(0x3A0), frame(0x3A3), frame(0x3A4), frame(0x3A0, true)}) {
     ASSERT_EQ(tx.send(f), Status::ok);
   }
@@ -98,6 +118,43 @@ TEST(SocketCan, FiltersPassTheirIdsInTheirFormatOnly) {
   EXPECT_EQ(rx.set_filters(many, kMaxFilters + 1), Status::invalid_argument);
   EXPECT_EQ(rx.set_filters(nullptr, 1), Status::invalid_argument);
   EXPECT_EQ(rx.set_filters(many, kMaxFilters), Status::ok);
+  // In user space the refused frames are counted: at least the three this test sent past the filters (other
+  // tests' frames on vcan0 add to it); the kernel's filter counts none.
+  if (raw == RxOptions::none) {
+    EXPECT_GE(rx.counters().rx_filtered, 3u);
+  } else {
+    EXPECT_EQ(rx.counters().rx_filtered, 0u);
+  }
+}
+
+TEST(SocketCan, FiltersPassTheirIdsInTheirFormatOnly) {
+  REQUIRE_VCAN();
+  filters_pass_their_ids_in_their_format_only(RxOptions::required);
+}
+
+TEST(SocketCan, FiltersInUserSpaceWithoutTheRxOptionsPassTheSameFrames) {
+  REQUIRE_VCAN();
+  filters_pass_their_ids_in_their_format_only(RxOptions::none);
+}
+
+TEST(SocketCan, WithoutTheRxOptionsNoErrorFrameArrives) {
+  REQUIRE_VCAN();
+  SocketCanBus rx, marker;
+  ASSERT_EQ(rx.open("vcan0", nullptr, SocketCanOptions{.rx = RxOptions::none}), Status::ok);
+  const CanFilter only{0x3AA, 0x7FF, false};
+  ASSERT_EQ(rx.set_filters(&only, 1), Status::ok);
+  // An error frame, then a data frame that passes: the data frame arrives, the error frame does not (the
+  // socket's default error mask is empty).
+  put_bus_off_error_frame();
+  if (::testing::Test::HasFatalFailure()) return;
+  ASSERT_EQ(marker.open("vcan0"), Status::ok);
+  ASSERT_EQ(marker.send(frame(0x3AA)), Status::ok);
+  const std::vector<CanFrame> got = drain(rx);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_FALSE(got[0].error);
+  EXPECT_EQ(got[0].id, 0x3AAu);
+  EXPECT_EQ(rx.counters().rx_error_frames, 0u);
+  EXPECT_EQ(rx.counters().rx_frames, 1u);
 }
 
 TEST(SocketCan, AFrameWhoseDeadlineHasPassedIsNotSentAndIsCounted) {
@@ -120,21 +177,8 @@ TEST(SocketCan, ErrorFramesComeBackFlaggedAndBusOffIsCounted) {
   ASSERT_EQ(rx.open("vcan0"), Status::ok);
   const CanFilter only{0x3A7, 0x7FF, false};  // data frames filtered out; error frames are not data frames
   ASSERT_EQ(rx.set_filters(&only, 1), Status::ok);
-  // A raw socket puts an error frame on vcan0, as a controller's driver reports bus-off.
-  const int s = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
-  ASSERT_GE(s, 0);
-  ifreq ifr{};
-  std::strncpy(ifr.ifr_name, "vcan0", IFNAMSIZ - 1);
-  ASSERT_EQ(::ioctl(s, SIOCGIFINDEX, &ifr), 0);
-  sockaddr_can addr{};
-  addr.can_family = AF_CAN;
-  addr.can_ifindex = ifr.ifr_ifindex;
-  ASSERT_EQ(::bind(s, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  can_frame err{};
-  err.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF;
-  err.len = CAN_ERR_DLC;
-  ASSERT_EQ(::write(s, &err, sizeof err), static_cast<ssize_t>(sizeof err));
-  ::close(s);
+  put_bus_off_error_frame();
+  if (::testing::Test::HasFatalFailure()) return;
   const std::vector<CanFrame> got = drain(rx);
   ASSERT_EQ(got.size(), 1u);
   EXPECT_TRUE(got[0].error);
@@ -178,7 +222,9 @@ TEST(SocketCan, AClosedBusAndFramesItCannotCarryAreRefused) {
   int err = 0;
   EXPECT_EQ(b.open("nosuchcan9", &err), Status::interface_down);
   EXPECT_NE(err, 0);
+  EXPECT_STREQ(b.failed_call(), "ioctl(SIOCGIFINDEX)") << "the interface's index is where an unknown name fails";
   ASSERT_EQ(b.open("vcan0"), Status::ok);
+  EXPECT_STREQ(b.failed_call(), "");
   CanFrame bad = frame(0x3A9);
   bad.len = 9;  // a classic frame carries at most 8 bytes
   EXPECT_EQ(b.send(bad), Status::invalid_argument);

@@ -82,6 +82,15 @@ check "a grace time beyond the peer timeout" "--grace" "${hil[@]}" --grace 20 --
 check "--fault stuck:node=5 (there is no actuator 5)" "node" "${hil[@]}" --fault stuck:node=5,at=1
 check "--fault stuck:pos=middle" "pos" "${hil[@]}" --fault stuck:node=1,pos=middle
 check "--fault stuck:node=1.5" "node" "${hil[@]}" --fault stuck:node=1.5
+check "--firmware names no file" "--firmware" "${hil[@]}" --firmware ./no-such-svfc
+check "--firmware names a FIFO" "--firmware" "${hil[@]}" --firmware fifo
+check "--firmware names a directory" "--firmware" "${hil[@]}" --firmware adir
+check "--firmware-emulator names no program" "--firmware-emulator" "${hil[@]}" --firmware "$svfc" \
+    --firmware-emulator "no-such-qemu -L /x"
+check "--firmware-emulator without --firmware" "--firmware-emulator" "${hil[@]}" \
+    --firmware-emulator "qemu-aarch64-static"
+check "--firmware-emulator of blanks only" "--firmware-emulator" "${hil[@]}" --firmware "$svfc" \
+    --firmware-emulator "  "
 check "svsim hil with the first-order hold (--set trigger.hold=first)" "trigger.hold" "${hil[@]}" \
     --profile flyable --set trigger.hold=first
 # The firmware's epoch file missing, or one svfc would refuse: svsim refuses it before starting svfc (not a dead
@@ -121,6 +130,7 @@ check "svfc: --config names a FIFO" "fifo" "$svfc" --mode realtime --config fifo
 check "svfc: a negative step count (--steps -1)" "--steps" "$svfc" --mode realtime --steps -1
 check "svfc: a hexadecimal number (--grace 0x1)" "--grace" "$svfc" --mode realtime --grace 0x1
 check "svfc: a peer timeout of 100000 s" "--peer-timeout" "$svfc" --mode realtime --peer-timeout 100000
+check "svfc: --can-rx-options sometimes" "--can-rx-options" "$svfc" --mode realtime --can-rx-options sometimes
 
 echo "$n bad-input cases, $failed failures"
 [[ $failed -eq 0 ]]

@@ -77,6 +77,7 @@ struct Options {
   bool rt_priority = false;
   bool spin = false;
   bool can_fd = false;
+  std::string can_rx_options = "required";  ///< required | optional | none (svfc/hal/socketcan_bus.hpp).
   std::string auth_key, auth_epoch;  ///< Authenticated frames (hal/can/secured.hpp): the key and the epoch file.
 };
 
@@ -372,19 +373,33 @@ template <typename T> int run(const Options& o, const svfc::config::FirmwareConf
                               const svfc::hal::secoc::Key* key, std::uint32_t epoch) {
   svfc::hal::SocketCanBus bus;
   int err = 0;
-  const svfc::Status s = bus.open(o.ifname.c_str(), &err, o.can_fd);
+  const svfc::hal::SocketCanOptions so{.fd = o.can_fd,
+                                       .rx = o.can_rx_options == "none"       ? svfc::hal::RxOptions::none
+                                             : o.can_rx_options == "optional" ? svfc::hal::RxOptions::if_granted
+                                                                              : svfc::hal::RxOptions::required};
+  const svfc::Status s = bus.open(o.ifname.c_str(), &err, so);
   if (s != svfc::Status::ok) {
     std::cerr << "svfc: cannot open CAN interface '" << o.ifname << "': " << svfc::to_string(s) << " ("
-              << std::strerror(err) << ")";
+              << bus.failed_call() << ": " << std::strerror(err) << ")";
     if (s == svfc::Status::interface_down) {
       std::cerr << "; create it with: ip link add dev " << o.ifname << " type vcan && ip link set up " << o.ifname;
     }
     if (s == svfc::Status::not_supported) {
-      std::cerr << (o.can_fd ? "; --can-fd needs an interface with the CAN FD MTU (ip link set " + o.ifname + " mtu 72)"
-                             : std::string("; this kernel has no SocketCAN: use scripts/vcan-vm.sh"));
+      if (err == ENOPROTOOPT) {
+        std::cerr << "; the socket refused the option: under an emulator that does not translate it (qemu-user), "
+                  << (o.can_fd ? "CAN FD is unavailable" : "run with --can-rx-options optional");
+      } else if (o.can_fd) {
+        std::cerr << "; --can-fd needs an interface with the CAN FD MTU (ip link set " << o.ifname << " mtu 72)";
+      } else {
+        std::cerr << "; this kernel has no SocketCAN: use scripts/vcan-vm.sh";
+      }
     }
     std::cerr << '\n';
     return kExitBus;
+  }
+  if (!bus.rx_options() && o.can_rx_options == "optional") {
+    std::cerr << "svfc: " << o.ifname << ": the socket refused its receive-side options (ENOPROTOOPT): filters "
+              << "in user space, no error frames, overflows uncounted\n";
   }
   // Authentication (--auth-key): the node speaks plain frames; the SecuredBus secures and verifies them.
   svfc::hal::secoc::HostCmac cmac;
@@ -497,6 +512,13 @@ static int svfc_main(int argc, char** argv) {
                "Lockstep: poll the side channel for up to 2 ms before blocking (no sleep, no wake-up: faster when "
                "both processes have a CPU)");
   app.add_flag("--can-fd", o.can_fd, "Open the interface for CAN FD frames");
+  app.add_option("--can-rx-options", o.can_rx_options,
+                 "required: the socket's receive-side options (error frames, kernel filters, the overflow count) "
+                 "must all be granted | optional: go on without them when refused (ENOPROTOOPT: qemu-user does not "
+                 "translate them) | none: do not ask; without them, filters run in user space, no error frames "
+                 "arrive and overflows go uncounted")
+      ->check(CLI::IsMember({"required", "optional", "none"}))
+      ->capture_default_str();
   app.add_option("--auth-key", o.auth_key,
                  "Authenticated frames (AES-128-CMAC, hal/can/secured.hpp): the pre-shared key file (16 bytes "
                  "or 32 hex digits, owned by you, mode 0600)");

@@ -55,43 +55,69 @@ void SocketCanBus::close() noexcept {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
   fd_frames_ = false;
+  rx_options_ = true;
+  filter_count_ = 0;
   rx_count_ = 0;
   rx_next_ = 0;
 }
 
-Status SocketCanBus::open(const char* ifname, int* os_errno, bool fd) noexcept {
+Status SocketCanBus::open(const char* ifname, int* os_errno, const SocketCanOptions& options) noexcept {
   close();
+  const char* call = "";
   const auto fail = [&](int e) {
     if (os_errno != nullptr) *os_errno = e;
     close();
+    failed_call_ = call;
     return status_of_errno(e);
   };
+  call = "socket(PF_CAN, SOCK_RAW, CAN_RAW)";
   fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (fd_ < 0) return fail(errno);
   ifreq ifr{};
+  call = "ioctl(SIOCGIFINDEX)";
   if (std::strlen(ifname) >= IFNAMSIZ) return fail(ENODEV);
   std::strncpy(ifr.ifr_name, ifname, IFNAMSIZ - 1);
   if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) return fail(errno);
   ifindex_ = ifr.ifr_ifindex;
+  call = "ioctl(SIOCGIFFLAGS)";
   if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) < 0) return fail(errno);
   if ((ifr.ifr_flags & IFF_UP) == 0) return fail(ENETDOWN);
-  if (fd) {
+  if (options.fd) {
+    call = "ioctl(SIOCGIFMTU)";
     if (::ioctl(fd_, SIOCGIFMTU, &ifr) < 0) return fail(errno);
     if (ifr.ifr_mtu != static_cast<int>(CANFD_MTU)) return fail(EPROTONOSUPPORT);  // a classic-only interface
     const int on = 1;
+    call = "setsockopt(SOL_CAN_RAW, CAN_RAW_FD_FRAMES)";
     if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) < 0) return fail(errno);
     fd_frames_ = true;
   }
-  const can_err_mask_t err_mask = CAN_ERR_MASK;
-  if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) return fail(errno);
   const int on = 1;
+  call = "setsockopt(SOL_SOCKET, SO_TIMESTAMP)";
   if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) < 0) return fail(errno);
-  if (::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on) < 0) return fail(errno);
+  // The receive-side options (RxOptions): all of them, or (none, or if_granted and one refused) none of them.
+  rx_options_ = options.rx != RxOptions::none;
+  if (rx_options_) {
+    const can_err_mask_t err_mask = CAN_ERR_MASK;
+    call = "setsockopt(SOL_CAN_RAW, CAN_RAW_ERR_FILTER)";
+    int r = ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask);
+    if (r == 0) {
+      call = "setsockopt(SOL_SOCKET, SO_RXQ_OVFL)";
+      r = ::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
+    }
+    if (r < 0) {
+      if (!(options.rx == RxOptions::if_granted && errno == ENOPROTOOPT)) return fail(errno);
+      rx_options_ = false;
+      const can_err_mask_t no_errors = 0;  // (a granted error filter is taken back: none of them is in force)
+      (void)::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &no_errors, sizeof no_errors);
+    }
+  }
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifindex_;
+  call = "bind(AF_CAN)";
   if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0) return fail(errno);
   if (os_errno != nullptr) *os_errno = 0;
+  failed_call_ = "";
   return Status::ok;
 }
 
@@ -221,11 +247,22 @@ Status SocketCanBus::read_ahead() noexcept {
 
 Status SocketCanBus::receive(CanFrame& out) noexcept {
   if (fd_ < 0) return Status::interface_down;
-  if (rx_next_ == rx_count_) {
-    const Status s = read_ahead();
-    if (s != Status::ok) return s;
+  for (;;) {
+    if (rx_next_ == rx_count_) {
+      const Status s = read_ahead();
+      if (s != Status::ok) return s;
+    }
+    const Status s = take(rx_[rx_next_++], out);
+    if (s != Status::ok || out.error) return s;
+    // Filters in user space (no CAN_RAW_FILTER): a frame they refuse is counted and the next one looked at.
+    // The loop ends: each pass consumes one frame the kernel had queued, and read_ahead() stops at none.
+    if (!rx_options_ && !passes_filters(out, filters_, filter_count_)) {
+      ++counters_.rx_filtered;
+      continue;
+    }
+    ++counters_.rx_frames;
+    return s;
   }
-  return take(rx_[rx_next_++], out);
 }
 
 Status SocketCanBus::take(const RxSlot& slot, CanFrame& out) noexcept {
@@ -267,7 +304,6 @@ Status SocketCanBus::take(const RxSlot& slot, CanFrame& out) noexcept {
   out.extended = (raw.can_id & CAN_EFF_FLAG) != 0U;
   out.rtr = (raw.can_id & CAN_RTR_FLAG) != 0U;
   out.id = raw.can_id & (out.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
-  ++counters_.rx_frames;
   return Status::ok;
 }
 
@@ -279,6 +315,11 @@ Status SocketCanBus::set_filters(const CanFilter* filters, std::size_t n) noexce
     // The format must match too: the EFF bit is part of both id and mask.
     kf[i].can_id = filters[i].id | (filters[i].extended ? CAN_EFF_FLAG : 0U);
     kf[i].can_mask = (filters[i].mask & (filters[i].extended ? CAN_EFF_MASK : CAN_SFF_MASK)) | CAN_EFF_FLAG;
+  }
+  if (!rx_options_) {
+    for (std::size_t i = 0; i < n; ++i) filters_[i] = filters[i];
+    filter_count_ = n;
+    return Status::ok;
   }
   if (n == 0) {
     kf[0].can_id = 0;

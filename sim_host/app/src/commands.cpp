@@ -2,7 +2,9 @@
 #include "svsim/app/commands.hpp"
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -303,6 +305,7 @@ struct HilCommand {
   std::optional<double> actuator_timeout_ms;
   std::optional<double> keepalive_ms, status_ms;
   std::vector<std::string> faults;
+  std::string firmware_emulator;
   bool no_candump = false;
 };
 
@@ -312,6 +315,10 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--firmware", h.opt.firmware_path, "svfc binary (default: the one built next to svsim)");
+  app.add_option("--firmware-emulator", h.firmware_emulator,
+                 "Run the --firmware binary under this emulator, a command line split at spaces (e.g. "
+                 "'qemu-aarch64-static -L /usr/aarch64-linux-gnu' for the aarch64 svfc); svfc then gets "
+                 "--can-rx-options optional");
   app.add_option("--bitrate", h.opt.bitrate_bit_s, "Nominal bitrate for the bus load, bit/s")
       ->check(number_in(kNominalBitrate))
       ->capture_default_str();
@@ -344,6 +351,49 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
   app.add_option("--grace", h.opt.grace_s, "Lockstep: seconds a frame the peer named may take to arrive")
       ->check(number_in(svfc::config::grace_range()))
       ->capture_default_str();
+}
+
+/// The program `name` would run as: itself when it names a path, else the first executable of that name on
+/// PATH; "" when there is none.
+bool is_executable_file(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec) && ::access(path.c_str(), X_OK) == 0;
+}
+
+std::string find_program(const std::string& name) {
+  if (name.find('/') != std::string::npos) return is_executable_file(name) ? name : std::string();
+  const char* path = std::getenv("PATH");
+  std::istringstream dirs(path != nullptr ? path : "/usr/bin:/bin");
+  for (std::string dir; std::getline(dirs, dir, ':');) {
+    const std::string c = (dir.empty() ? std::string(".") : dir) + "/" + name;
+    if (is_executable_file(c)) return c;
+  }
+  return {};
+}
+
+/// --firmware and --firmware-emulator: what they name exists and can run (before any output exists).
+void check_firmware(HilCommand& h) {
+  if (!h.opt.firmware_path.empty() && !is_executable_file(h.opt.firmware_path)) {
+    throw ConfigError("--firmware: '" + h.opt.firmware_path + "' is not an executable file");
+  }
+  std::istringstream words(h.firmware_emulator);
+  for (std::string w; words >> w;) h.opt.firmware_emulator.push_back(w);
+  if (h.opt.firmware_emulator.empty()) {
+    if (!h.firmware_emulator.empty()) throw ConfigError("--firmware-emulator: an empty command line");
+    return;
+  }
+  if (h.opt.firmware_path.empty()) {
+    throw ConfigError(
+        "--firmware-emulator: name the binary it runs with --firmware (the default svfc is this "
+        "machine's own)");
+  }
+  const std::string program = find_program(h.opt.firmware_emulator.front());
+  if (program.empty()) {
+    throw ConfigError("--firmware-emulator: '" + h.opt.firmware_emulator.front() +
+                      "' is not an executable file nor on PATH (the aarch64 svfc runs under qemu-aarch64-static: "
+                      "Debian's qemu-user-static)");
+  }
+  h.opt.firmware_emulator.front() = program;  // (the child exec()s a path)
 }
 
 Settings hil_flags(const RunCommand& rc, const HilCommand& h) {
@@ -383,12 +433,15 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
     throw ConfigError("--spin: needs 2 CPUs, this process may use " + std::to_string(svfc::app::usable_cpus()) +
                       " (two pollers on one CPU keep each other from answering)");
   }
+  check_firmware(h);
   check_bus_carries(cfg, !rc.auth_key.empty());
   make_out_dir(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.
   if (h.opt.rt_priority) (void)enter_realtime_priority();
-  const nlohmann::json prov = provenance(rc, m, cfg);
+  nlohmann::json prov = provenance(rc, m, cfg);
+  prov["firmware"] = {{"path", h.opt.firmware_path.empty() ? "(next to svsim)" : h.opt.firmware_path},
+                      {"emulator", h.opt.firmware_emulator}};
   TraceOutput trace(rc);
   RunSummary s;
   try {

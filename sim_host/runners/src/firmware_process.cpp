@@ -16,7 +16,8 @@
 
 namespace svsim {
 
-FirmwareProcess::FirmwareProcess(std::vector<std::string> args, bool lockstep) : path_(args.at(0)) {
+FirmwareProcess::FirmwareProcess(std::vector<std::string> args, bool lockstep, const std::vector<std::string>& emulator)
+    : path_(emulator.empty() ? args.at(0) : args.at(0) + " under " + emulator.front()) {
   int sv[2] = {-1, -1};
   if (lockstep && ::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, sv) != 0) {
     throw std::runtime_error(std::string("socketpair: ") + std::strerror(errno));
@@ -39,6 +40,7 @@ FirmwareProcess::FirmwareProcess(std::vector<std::string> args, bool lockstep) :
       const int fd = ::dup(sv[1]);  // without CLOEXEC, so svfc inherits it
       args.insert(args.begin() + 1, {"--sync-fd", std::to_string(fd)});
     }
+    args.insert(args.begin(), emulator.begin(), emulator.end());
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);

@@ -17,8 +17,10 @@ namespace svsim {
 
 class FirmwareProcess {
  public:
-  /// Start `args` (args[0] the binary); with `lockstep`, a socket pair is created and svfc gets --sync-fd.
-  FirmwareProcess(std::vector<std::string> args, bool lockstep);
+  /// Start `args` (args[0] the binary), under `emulator` when it is not empty (its program and arguments go
+  /// first: e.g. qemu-aarch64-static -L /usr/aarch64-linux-gnu); with `lockstep`, a socket pair is created and
+  /// svfc gets --sync-fd.
+  FirmwareProcess(std::vector<std::string> args, bool lockstep, const std::vector<std::string>& emulator = {});
   ~FirmwareProcess();
   FirmwareProcess(const FirmwareProcess&) = delete;
   FirmwareProcess& operator=(const FirmwareProcess&) = delete;

@@ -57,7 +57,7 @@ std::string default_firmware() {
 
 void open_bus(svfc::hal::SocketCanBus& bus, const std::string& ifname, bool can_fd) {
   int err = 0;
-  const svfc::Status s = bus.open(ifname.c_str(), &err, can_fd);
+  const svfc::Status s = bus.open(ifname.c_str(), &err, svfc::hal::SocketCanOptions{.fd = can_fd});
   if (s == svfc::Status::ok) return;
   std::string hint;
   if (s == svfc::Status::interface_down) {
@@ -199,12 +199,13 @@ class HilSession {
     if (opt_.timing == Timing::realtime && opt_.rt_priority) args.emplace_back("--rt-priority");
     if (opt_.timing == Timing::lockstep && opt_.spin) args.emplace_back("--spin");
     if (opt_.can_fd) args.emplace_back("--can-fd");
+    if (!opt_.firmware_emulator.empty()) args.insert(args.end(), {"--can-rx-options", "optional"});
     if (opt_.auth.enabled) {
       args.insert(args.end(), {"--auth-key", opt_.auth.key_path, "--auth-epoch", opt_.auth.firmware_epoch_path});
     }
     for (const std::string& a : firmware_assignments(cfg_)) args.insert(args.end(), {"--set", a});
     args.insert(args.end(), opt_.firmware_args.begin(), opt_.firmware_args.end());
-    FirmwareProcess fw(args, opt_.timing == Timing::lockstep);
+    FirmwareProcess fw(args, opt_.timing == Timing::lockstep, opt_.firmware_emulator);
     const std::uint64_t t0 = mono_ns();
     if (opt_.timing == Timing::lockstep) run_lockstep(fw);
     else run_realtime(fw);

@@ -6,9 +6,14 @@
 // kernel dropped because the socket's receive queue was full are counted from SO_RXQ_OVFL (the kernel reports
 // its count with the next frame it queues, so drops show in the counters once a frame after them is received). The
 // clock of deadlines and timestamps is CLOCK_MONOTONIC (deadlines) and the kernel's SO_TIMESTAMP (receive).
+// Under an emulator that does not translate these socket options (qemu-user 7.2 answers every SOL_CAN_RAW one
+// and SO_RXQ_OVFL with ENOPROTOOPT), RxOptions::if_granted lets open() go on without them: the receive filters
+// then run in user space (counted in rx_filtered), no error frames arrive, overflows go uncounted and CAN FD is
+// unavailable.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
 #include "svfc/hal/can_bus.hpp"
 
@@ -20,6 +25,23 @@ namespace svfc::hal {
 /// (no CAN in the kernel, or an option the interface lacks); anything else io_error. Pure, O(1).
 [[nodiscard]] Status status_of_errno(int os_errno) noexcept;
 
+/// Whether open() asks for the receive-side socket options: error frames (CAN_RAW_ERR_FILTER), filters in the
+/// kernel (CAN_RAW_FILTER) and the count of frames lost to a full receive queue (SO_RXQ_OVFL).
+enum class RxOptions : std::uint8_t {
+  required,    ///< Every one must be granted; a refusal fails open().
+  if_granted,  ///< Where one is refused with ENOPROTOOPT (no real kernel with CAN_RAW does; an emulator that
+               ///< does not translate them does), go on without any: as `none`.
+  none,        ///< Not asked for: no error frames, receive filters in user space (counted in rx_filtered), no
+               ///< overflow count (rx_overflow stays 0).
+};
+
+/// How open() sets the socket up.
+struct SocketCanOptions {
+  bool fd = false;  ///< CAN FD frames (CAN_RAW_FD_FRAMES, asked for whatever `rx` says; the interface must
+                    ///< have the CAN FD MTU).
+  RxOptions rx = RxOptions::required;
+};
+
 class SocketCanBus final : public CanBus {
  public:
   SocketCanBus() = default;
@@ -27,10 +49,11 @@ class SocketCanBus final : public CanBus {
   SocketCanBus(const SocketCanBus&) = delete;
   SocketCanBus& operator=(const SocketCanBus&) = delete;
 
-  /// Open and bind `ifname` (e.g. "vcan0", "can0"); `fd` enables CAN FD frames (the interface must have the
-  /// CAN FD MTU). ok; interface_down (no such interface, or down); permission_denied; not_supported (the
-  /// kernel has no CAN, or fd requested on a classic-only interface); io_error. `os_errno` receives errno.
-  [[nodiscard]] Status open(const char* ifname, int* os_errno = nullptr, bool fd = false) noexcept;
+  /// Open and bind `ifname` (e.g. "vcan0", "can0") as `options` say. ok; interface_down (no such interface,
+  /// or down); permission_denied; not_supported (the kernel has no CAN, fd requested on a classic-only
+  /// interface, or a socket option refused); io_error. `os_errno` receives errno and failed_call() names the
+  /// call that failed. No heap; a few system calls.
+  [[nodiscard]] Status open(const char* ifname, int* os_errno = nullptr, const SocketCanOptions& options = {}) noexcept;
   void close() noexcept;
 
   using CanBus::send;
@@ -59,6 +82,12 @@ class SocketCanBus final : public CanBus {
   [[nodiscard]] BusCounters counters() const noexcept override { return counters_; }
   [[nodiscard]] int fd() const noexcept { return fd_; }
   [[nodiscard]] bool fd_enabled() const noexcept { return fd_frames_; }
+  /// The system call (with its option) that made the last open() fail, "" after a successful one. A static
+  /// string.
+  [[nodiscard]] const char* failed_call() const noexcept { return failed_call_; }
+  /// false when open() went on without the receive-side options (RxOptions::if_granted refused, or none):
+  /// filters in user space, no error frames, no overflow count.
+  [[nodiscard]] bool rx_options() const noexcept { return rx_options_; }
 
  private:
   /// send()'s checks before the kernel: open, well formed, FD allowed, deadline not past (counted).
@@ -78,12 +107,16 @@ class SocketCanBus final : public CanBus {
   };
   /// Fill the read-ahead slots with one recvmmsg: ok (at least one), or the socket's error (would_block, ...).
   Status read_ahead() noexcept;
-  /// Hand out one slot as a CanFrame (and count it).
+  /// One slot as a CanFrame (an error frame is counted here, a data frame by receive()).
   Status take(const RxSlot& slot, CanFrame& out) noexcept;
 
   int fd_ = -1;
   int ifindex_ = 0;
   bool fd_frames_ = false;
+  bool rx_options_ = true;
+  const char* failed_call_ = "";
+  CanFilter filters_[kMaxFilters]{};  ///< The filters in force, when they run in user space.
+  std::size_t filter_count_ = 0;
   std::uint32_t kernel_drops_ = 0;  ///< Last SO_RXQ_OVFL value (cumulative in the kernel).
   RxSlot rx_[kMaxBatch]{};
   std::size_t rx_count_ = 0;  ///< Slots filled by the last read_ahead().

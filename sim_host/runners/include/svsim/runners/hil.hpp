@@ -23,6 +23,10 @@ enum class Timing { lockstep, realtime };
 struct HilOptions {
   std::string ifname = "vcan0";
   std::string firmware_path;  ///< svfc; default: next to the running svsim.
+  /// Run svfc under this emulator (program and its arguments; empty: natively), e.g. a cross-built svfc under
+  /// qemu-aarch64-static. svfc then gets --can-rx-options optional: qemu-user does not translate the CAN
+  /// socket's receive-side options (svfc/hal/socketcan_bus.hpp).
+  std::vector<std::string> firmware_emulator;
   Timing timing = Timing::lockstep;
   double duration_s = 10.0;
   std::string scalar = "double";
