@@ -42,6 +42,13 @@ echo "=== paper-4.1, paper profile, authenticated frames (AES-128-CMAC), classic
 echo "=== paper-4.1, paper profile, authenticated frames, CAN FD"
 "$svsim" hil --scenario paper-4.1 --can-fd --auth-key "$keys/bus.key" --auth-epoch-dir "$keys" \
   --out-dir out/hil-paper-4.1-can-fd-auth "$@"
+# Processor in the loop: the M7 image (float) and, beside it, the host's svfc in float; 2 s, since the emulated
+# board flies some 40 steps per second in this VM. Without the main job's extra arguments (the image carries
+# the default configuration, and svsim refuses any other).
+echo "=== paper-4.1, 2 s, the Cortex-M7 image under qemu-system-arm over Linux's slcan driver (processor in the loop)"
+"$svsim" hil --target m7 --firmware build/cortex-m7/firmware/board/mps2_an500/svfc_m7_pil.elf --scenario paper-4.1 \
+  --duration 2 --scalar float --out-dir out/hil-m7-paper-4.1
+"$svsim" hil --scenario paper-4.1 --duration 2 --scalar float --quiet --out-dir out/hil-host-float-paper-4.1
 /usr/bin/python3 - <<'PY'
 import json, math
 print("\n=== digest (errors after t = 1 s, deg; traffic from the bus)")
@@ -72,6 +79,16 @@ for d in ("out/hil-paper-4.1-auth", "out/hil-paper-4.1-can-fd-auth"):
     a = s["can"]["authentication"]["nodes"]
     print("%-24s verified %d, rejected %d; tracking as unauthenticated: %s" % (
         d.split("/")[-1], a["verified"], a["rejected_total"], s["rms_error_after_1s"] == p["rms_error_after_1s"]))
+print("\n=== processor in the loop, paper-4.1, 2 s, float: the Cortex-M7 image against the host's svfc")
+for name, d in (("Cortex-M7 (qemu, slcan)", "out/hil-m7-paper-4.1"), ("host svfc, float", "out/hil-host-float-paper-4.1")):
+    s = json.load(open(d + "/summary.json"))
+    c = s["can"]
+    rms = [x * 180 / math.pi for x in s["rms_error_after_1s"]]
+    board = s.get("board", {})
+    print("%-24s %-6s events %4d  act.frm %5d  rms %.4f %.4f %.4f deg  %5.0f steps/s%s" % (
+        name, c["interface"], s["events"], c["actuator_frames"] + c["keepalive_frames"], *rms,
+        c["lockstep_steps_per_s"],
+        ("  stack %d B" % board["stack_high_water_bytes"]) if "stack_high_water_bytes" in board else ""))
 print("psi gov: yaw error against the governed (flyable) yaw reference the controller follows (docs/flight.md);")
 print("the paper's controller follows the scenario's reference itself, so there the two columns agree.")
 print("flyable+mems: the mems sensor suite, declared to the firmware, with profiles/overlays/real-sensors.toml (the")

@@ -14,9 +14,10 @@
 #                           starts (as root)
 #   cortex-m7               bare-metal images (sizes printed, heap/exceptions rejected by the linker), the
 #                           self-test under qemu-system-arm -M mps2-an500, instructions per control step
-#   aarch64                 svfc, the HAL and the unit tests cross-built, run under qemu-aarch64-static; then
-#                           that svfc flies against the host svsim over vcan in lockstep under qemu-aarch64-static
-#                           (tests/scripts/aarch64_hil_test.sh: the same traffic and trace as the host's svfc)
+#   aarch64                 svfc, the HAL and the unit tests cross-built, run under qemu-aarch64-static
+# then, in one VM, the cross-built firmware against svsim in lockstep: the aarch64 svfc over vcan under
+# qemu-aarch64-static (tests/scripts/aarch64_hil_test.sh: the same traffic and trace as the host's svfc) and
+# the M7 image over Linux's slcan driver under qemu-system-arm (tests/scripts/m7_pil_test.sh: processor in the loop)
 # and last the test of scripts/vcan-vm.sh itself. Exits non-zero when anything fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,9 +44,10 @@ echo "=== preset cortex-m7: images, sizes, self-test and instruction count under
 cmake --workflow --preset cortex-m7
 echo "=== preset aarch64: cross-built svfc, HAL and unit tests under qemu-aarch64-static"
 cmake --workflow --preset aarch64
-echo "=== the aarch64 svfc over vcan: lockstep against the host svsim, traffic and trace equal to the host svfc's"
-bash scripts/vcan-vm.sh -- bash tests/scripts/aarch64_hil_test.sh build/host-release/sim_host/svsim \
-  build/aarch64/firmware/app/svfc
+echo "=== the cross-built firmware against svsim: the aarch64 svfc over vcan, the M7 image over slcan (lockstep)"
+bash scripts/vcan-vm.sh -- sh -c 'bash tests/scripts/aarch64_hil_test.sh "$1" "$2" && bash tests/scripts/m7_pil_test.sh "$1" "$3"' \
+  sh build/host-release/sim_host/svsim build/aarch64/firmware/app/svfc \
+  build/cortex-m7/firmware/board/mps2_an500/svfc_m7_pil.elf
 echo "=== scripts/vcan-vm.sh: arguments through the guest's shell, concurrent runs, cleanup on SIGTERM"
 bash tests/scripts/vcan_vm_test.sh
 echo "all test presets passed"

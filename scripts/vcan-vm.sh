@@ -18,7 +18,7 @@
 # The VM: the uncompressed vmlinux (extracted once from /boot/vmlinuz-*, booted through PVH with qemu's
 # qboot firmware, the fastest path here), a minimal initramfs built once per kernel and init script from
 # busybox-static, scripts/vcan-vm/init.sh and the kernel's own modules (virtio, 9p, can, can-raw, can-dev,
-# vcan; checked before boot), the host's root file system shared read-only over 9p, the project tree
+# vcan, slcan for the board's serial-line CAN; checked before boot), the host's root file system shared read-only over 9p, the project tree
 # shared read-write at the same path, and a per-run control directory (mktemp, removed on exit, failure
 # or interrupt; two runs from one tree never share one) holding the command, the environment and the exit
 # status. Inside, scripts/vcan-vm/guest.sh brings vcan0 up and runs the command in a chroot of the host
@@ -81,7 +81,7 @@ kimage=$(ls -1 /boot/vmlinuz-* 2>/dev/null | sort -V | tail -n 1)
 [ -n "$kimage" ] || { echo "vcan-vm: no /boot/vmlinuz-*: install a kernel (apt-get install linux-image-amd64)" >&2; exit 1; }
 kver=${kimage#/boot/vmlinuz-}
 moddir=/lib/modules/$kver
-wanted=(virtio virtio_ring virtio_pci 9pnet 9pnet_virtio 9p can can-raw can-dev vcan)
+wanted=(virtio virtio_ring virtio_pci 9pnet 9pnet_virtio 9p can can-raw can-dev vcan slcan)
 if ! order=$(/usr/bin/python3 "$here/modules.py" "$moddir" "${wanted[@]}"); then
   echo "vcan-vm: the VM boots $kimage and needs these modules of kernel $kver (or built-ins): ${wanted[*]}." >&2
   echo "vcan-vm: Debian ships them with the kernel, in /lib/modules/$kver: reinstall it with" >&2

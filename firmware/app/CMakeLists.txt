@@ -6,10 +6,11 @@ target_include_directories(svfc_app INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/includ
 target_link_libraries(svfc_app INTERFACE svfc::core svfc::can_protocol svfc::hal_api)
 add_library(svfc::app ALIAS svfc_app)
 
-# The lockstep side channel between svfc and the simulator: its wire contract and wait rules, header only.
+# The lockstep side channel between the firmware and the simulator: its wire contract (lockstep.hpp) and the
+# firmware's step (lockstep_step.hpp, OS-free: svfc and the board's processor-in-the-loop image), header only.
 add_library(svfc_lockstep INTERFACE)
-target_include_directories(svfc_lockstep INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
-target_link_libraries(svfc_lockstep INTERFACE svfc::hal_api)
+target_include_directories(svfc_lockstep INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(svfc_lockstep INTERFACE svfc::hal_api svfc::app svfc::can_secured)
 add_library(svfc::lockstep ALIAS svfc_lockstep)
 
 if(NOT SVFC_BARE_METAL)

@@ -22,6 +22,9 @@ $bb mount -t 9p -o "$opts,ro" hostroot $r || fail "cannot mount the host root"
 $bb mount -t proc proc $r/proc
 $bb mount -t sysfs sys $r/sys
 $bb mount -t devtmpfs dev $r/dev
+# Pseudo-terminals (qemu's -chardev pty: the M7 board's UART for Linux's slcan driver).
+$bb mkdir -p $r/dev/pts
+$bb mount -t devpts devpts $r/dev/pts
 $bb mount -t tmpfs tmp $r/tmp
 $bb mount -t tmpfs run $r/run
 $bb mount -t tmpfs vartmp $r/var/tmp 2>/dev/null

@@ -91,6 +91,14 @@ check "--firmware-emulator without --firmware" "--firmware-emulator" "${hil[@]}"
     --firmware-emulator "qemu-aarch64-static"
 check "--firmware-emulator of blanks only" "--firmware-emulator" "${hil[@]}" --firmware "$svfc" \
     --firmware-emulator "  "
+check "--target tablet" "--target" "${hil[@]}" --target tablet
+check "--target m7 without --firmware" "--target m7" "${hil[@]}" --target m7 --scalar float
+check "--target m7 with an image that is not there" "--firmware" "${hil[@]}" --target m7 --firmware nosuch.elf \
+    --scalar float
+check "--target m7 in double (the image computes in float)" "--scalar" "${hil[@]}" --target m7 --firmware afile
+check "--target m7 in realtime" "--timing" "${hil[@]}" --target m7 --firmware afile --scalar float --timing realtime
+check "--target m7 with the flyable profile (the image carries the default configuration)" "--target m7" \
+    "${hil[@]}" --target m7 --firmware afile --scalar float --profile flyable
 check "svsim hil with the first-order hold (--set trigger.hold=first)" "trigger.hold" "${hil[@]}" \
     --profile flyable --set trigger.hold=first
 # The firmware's epoch file missing, or one svfc would refuse: svsim refuses it before starting svfc (not a dead

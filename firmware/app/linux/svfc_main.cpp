@@ -42,6 +42,7 @@
 #include "svfc/build_info.hpp"
 #include "svfc/app/control_node.hpp"
 #include "svfc/app/lockstep.hpp"
+#include "svfc/app/lockstep_step.hpp"
 #include "svfc/app/pacer.hpp"
 #include "svfc/hal/can/secured.hpp"
 #include "svfc/hal/secoc/cmac.hpp"
@@ -81,30 +82,8 @@ struct Options {
   std::string auth_key, auth_epoch;  ///< Authenticated frames (hal/can/secured.hpp): the key and the epoch file.
 };
 
-/// The frames a lockstep tick names, matched against every frame taken from the bus (before verification:
-/// the tick names what is on the wire).
-struct TickMatch {
-  const svfc::app::LockstepTick* tick = nullptr;
-  bool seen[svfc::app::kMaxTickFrames] = {};
-  std::uint32_t pending = 0;
-  static void observe(void* self, const svfc::hal::CanFrame& f) {
-    auto* m = static_cast<TickMatch*>(self);
-    if (m->tick == nullptr) return;
-    const svfc::app::FrameTag t = svfc::app::tag_of(f);
-    for (std::uint32_t i = 0; i < m->tick->frames; ++i) {
-      if (!m->seen[i] && m->tick->tag[i] == t) {
-        m->seen[i] = true;
-        --m->pending;
-        return;
-      }
-    }
-  }
-};
-
-/// Rejections of the node and of the authentication layer together.
-std::uint32_t rejected_total(const svfc::app::NodeCounters& c, const svfc::hal::can::SecuredBus& bus) {
-  return c.rejects.total() + (bus.link() != nullptr ? bus.link()->counters().rejects.total() : 0U);
-}
+using svfc::app::rejected_total;
+using svfc::app::TickMatch;
 
 using svfc::config::number_in;
 using svfc::config::whole_in;
@@ -199,53 +178,9 @@ int run_lockstep(svfc::app::ControlNode<T>& node, svfc::hal::can::SecuredBus& bu
       std::cerr << "svfc: lockstep lost at step " << k << " (message for step " << tick.step << ")\n";
       return kExitDeadPeer;
     }
-    // Receive until every frame the tick names has been seen (draining everything else too, at most
-    // kPollBudget frames beyond them), or the grace time passes, checked after every frame whatever the
-    // queue holds (a flood cannot stall the step): what is still missing was lost on the bus.
-    match = TickMatch{};
-    match.tick = &tick;
-    match.pending = tick.frames;
-    const std::uint64_t give_up = now_ns() + static_cast<std::uint64_t>(o.grace_s * 1e9);
-    std::size_t after_match = 0;
-    while (true) {
-      svfc::hal::CanFrame f;
-      const svfc::Status s = bus.receive(f);
-      if (s == svfc::Status::ok) {
-        if (node.on_frame(f)) node.stamp_sample(k);
-        if (match.pending == 0 && ++after_match >= svfc::app::kPollBudget) break;  // the rest: next step
-        if (now_ns() > give_up) break;
-        continue;
-      }
-      if (match.pending == 0 || now_ns() > give_up) break;
-      (void)bus.wait_readable(20000);
-    }
-    const std::uint32_t pending = match.pending;
-    (void)bus.service();  // a receiver that lost its freshness (faults) asks for a sync
-    bus.clear_wire_log();
-    const svfc::app::StepOutcome out = node.step(k);
-    const svfc::core::StepResult<T>& r = node.last_result();
-    svfc::app::LockstepAck ack;
-    ack.step = static_cast<std::uint32_t>(k);
-    ack.status = static_cast<std::uint8_t>(out.status);
-    ack.event = out.event ? 1 : 0;
-    ack.mode = static_cast<std::uint8_t>(out.mode);
-    ack.tx_failures = out.tx_failures;
-    ack.sample_seq = node.last_sample_seq();
-    ack.missing = static_cast<std::uint16_t>(pending > 0xFFFF ? 0xFFFF : pending);
-    // The frames as they went on the wire (secured when authentication is on).
-    ack.frames = static_cast<std::uint32_t>(bus.wire_log_count());
-    for (std::size_t i = 0; i < bus.wire_log_count() && i < svfc::app::kMaxAckFrames; ++i) {
-      ack.tag[i] = svfc::app::tag_of(bus.wire_log()[i]);
-    }
-    ack.rx_rejected = rejected_total(node.counters(), bus);
-    for (int i = 0; i < 3; ++i) {
-      ack.tau[i] = static_cast<double>(r.tau(i));
-      ack.eta[i] = static_cast<double>(r.eta(i));
-      ack.z2[i] = static_cast<double>(r.z2(i));
-    }
-    for (int i = 0; i < 5; ++i) ack.u_demand[i] = static_cast<double>(r.u_demand_rad(i));
-    for (int i = 0; i < 4; ++i) ack.achieved[i] = static_cast<double>(r.achieved(i));
-    for (int i = 0; i < 3; ++i) ack.x1r[i] = static_cast<double>(r.x1r_rad(i));
+    const svfc::app::LockstepAck ack = svfc::app::lockstep_step(
+        node, bus, tick, k, match, static_cast<std::uint64_t>(o.grace_s * 1e9), [] { return now_ns(); },
+        [&bus] { (void)bus.wait_readable(20000); });
     if (::send(o.sync_fd, &ack, sizeof ack, MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof ack)) {
       std::cerr << "svfc: the simulator went away at step " << k << '\n';
       return kExitDeadPeer;

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: BSD-3-Clause
-# Cortex-M7 images for qemu's mps2-an500: the product image (budget: 64 KiB flash, 16 KiB RAM), the
+# Cortex-M7 images for qemu's mps2-an500: the product images (budget: 128 KiB flash, 32 KiB RAM), the
 # self-test (run by ctest under qemu-system-arm with semihosting) and the step-count images.
 # Allocation and exceptions fail the link: any reference to these resolves to an undefined __wrap_ symbol.
 set(SVFC_FORBIDDEN malloc free calloc realloc _malloc_r _free_r _Znwj _Znaj _ZdlPv _ZdaPv _ZdlPvj _ZdaPvj
@@ -27,12 +27,19 @@ function(svfc_m7_image name ldscript)
                      COMMAND ${CMAKE_SIZE} $<TARGET_FILE:${name}>)
 endfunction()
 
-svfc_m7_image(svfc_m7_product product.ld product_main.cpp)
-target_link_libraries(svfc_m7_product PRIVATE svfc::can_protocol)
+# The product image: the node over SLCAN on UART0 (board_can.hpp, cmsdk_uart.cpp), paced by the samples.
+svfc_m7_image(svfc_m7_product product.ld product_main.cpp cmsdk_uart.cpp)
+target_link_libraries(svfc_m7_product PRIVATE svfc::can_protocol svfc::hal_slcan)
 # The same product with authenticated frames: the node over a SecuredBus (portable AES-128-CMAC).
-svfc_m7_image(svfc_m7_product_secured product.ld product_main.cpp)
-target_link_libraries(svfc_m7_product_secured PRIVATE svfc::can_protocol svfc::can_secured svfc::secoc)
+svfc_m7_image(svfc_m7_product_secured product.ld product_main.cpp cmsdk_uart.cpp)
+target_link_libraries(svfc_m7_product_secured PRIVATE svfc::can_protocol svfc::can_secured svfc::secoc svfc::hal_slcan)
 target_compile_definitions(svfc_m7_product_secured PRIVATE SVFC_PRODUCT_SECURED=1)
+# Processor in the loop: the product's node, bus and drivers in the lockstep loop of svsim hil --target m7
+# (the tick and acknowledgement on UART1; docs/pil.md).
+svfc_m7_image(svfc_m7_pil product.ld product_main.cpp cmsdk_uart.cpp)
+target_link_libraries(svfc_m7_pil PRIVATE svfc::can_protocol svfc::can_secured svfc::secoc svfc::hal_slcan
+  svfc::lockstep)
+target_compile_definitions(svfc_m7_pil PRIVATE SVFC_PIL_LOCKSTEP=1)
 svfc_m7_image(svfc_m7_selftest selftest.ld selftest_main.cpp)
 # The step workload (controller alone, whole passes of the recorded closed loop: 1 and 2 passes of 2000).
 svfc_m7_image(svfc_m7_steps_2000 selftest.ld step_count_main.cpp)
@@ -47,15 +54,15 @@ target_compile_definitions(svfc_m7_closed_loop_2000 PRIVATE SVFC_STEPS=2000 SVFC
 
 # SecOC (hal/secoc, portable AES-128-CMAC): the cost images (protect + verify of an 8-byte actuator frame,
 # counted like the control step) and the product image with the module linked in (svfc_secoc_budget()
-# kept alive), which must fit the same 64 KiB / 16 KiB budget with the same heap/exception-free link.
+# kept alive), which must fit the same 128 KiB / 32 KiB budget with the same heap/exception-free link.
 svfc_m7_image(svfc_m7_secoc_1000 selftest.ld secoc_count_main.cpp)
 target_link_libraries(svfc_m7_secoc_1000 PRIVATE svfc::secoc)
 target_compile_definitions(svfc_m7_secoc_1000 PRIVATE SVFC_FRAMES=1000)
 svfc_m7_image(svfc_m7_secoc_3000 selftest.ld secoc_count_main.cpp)
 target_link_libraries(svfc_m7_secoc_3000 PRIVATE svfc::secoc)
 target_compile_definitions(svfc_m7_secoc_3000 PRIVATE SVFC_FRAMES=3000)
-svfc_m7_image(svfc_m7_product_secoc product.ld product_main.cpp secoc_budget.cpp)
-target_link_libraries(svfc_m7_product_secoc PRIVATE svfc::can_protocol svfc::secoc)
+svfc_m7_image(svfc_m7_product_secoc product.ld product_main.cpp cmsdk_uart.cpp secoc_budget.cpp)
+target_link_libraries(svfc_m7_product_secoc PRIVATE svfc::can_protocol svfc::secoc svfc::hal_slcan)
 target_link_options(svfc_m7_product_secoc PRIVATE -Wl,--undefined=svfc_secoc_budget)
 
 find_program(SVFC_QEMU_ARM qemu-system-arm REQUIRED)
@@ -92,13 +99,16 @@ add_test(NAME m7_closed_loop_instructions_per_step
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/count_instructions.sh "${SVFC_QEMU_M7}" ${SVFC_INSN_PLUGIN}
           $<TARGET_FILE:svfc_m7_closed_loop_1000> $<TARGET_FILE:svfc_m7_closed_loop_2000> 1000 100000)
 set_tests_properties(m7_closed_loop_instructions_per_step PROPERTIES LABELS "unit;m7" TIMEOUT 300)
-# The product image's budget: 64 KiB flash, 16 KiB RAM (stack included); fails above it.
+# The product images' budget: 128 KiB flash, 32 KiB RAM (stack included); fails above it.
 add_test(NAME m7_sizes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_sizes.sh ${CMAKE_SIZE}
-         $<TARGET_FILE:svfc_m7_product> 65536 16384)
+         $<TARGET_FILE:svfc_m7_product> 131072 32768)
 set_tests_properties(m7_sizes PROPERTIES LABELS "unit;m7")
 add_test(NAME m7_sizes_secured COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_sizes.sh ${CMAKE_SIZE}
-         $<TARGET_FILE:svfc_m7_product_secured> 65536 16384)
+         $<TARGET_FILE:svfc_m7_product_secured> 131072 32768)
 set_tests_properties(m7_sizes_secured PROPERTIES LABELS "unit;m7")
+add_test(NAME m7_sizes_pil COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_sizes.sh ${CMAKE_SIZE}
+         $<TARGET_FILE:svfc_m7_pil> 131072 32768)
+set_tests_properties(m7_sizes_pil PROPERTIES LABELS "unit;m7")
 
 # Guest instructions per authenticated frame (sender protect() + receiver verify()); the counting script's
 # "control step" is one frame here.

@@ -1,25 +1,29 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The board's CAN driver plugs in here: a CanBus over the MCU's CAN controller (FDCAN/bxCAN on an STM32H7
-// autopilot, say): send() queues into the TX FIFO and, given a deadline, arms the controller's TX abort
-// (or drops the frame when the deadline has already passed); set_filters() programs the acceptance filter
-// banks; now_us() is the timer that stamps RX frames. The MPS2 AN500 has no CAN controller, so this
-// placeholder reports an empty receive queue and refuses to send (not_supported); a port replaces it.
+// The board's CAN path. The MPS2 AN500 has no CAN controller, so the board speaks SLCAN (hal/slcan: the
+// Lawicel serial-line protocol of USB-CAN adapters) over its CMSDK UART0, and the host on the other end of the
+// line puts the frames on a real CAN interface: Linux's slcan driver (slcand, or svsim hil --target m7) makes it
+// a CAN interface (canN). A port to an autopilot MCU replaces this file with a CanBus over its CAN controller
+// (FDCAN/bxCAN: send() into the TX FIFO with the deadline armed as a TX abort, set_filters() onto the filter banks,
+// now_us() the timer that stamps received frames); the node above it does not change.
 #pragma once
 
-#include "svfc/hal/can_bus.hpp"
+#include <cstdint>
+
+#include "cmsdk_uart.hpp"
+#include "svfc/hal/slcan.hpp"
 
 namespace svfc::board {
 
-class BoardCanBus final : public hal::CanBus {
- public:
-  using hal::CanBus::send;
-  [[nodiscard]] Status send(const hal::CanFrame&, std::uint64_t) noexcept override { return Status::not_supported; }
-  [[nodiscard]] Status receive(hal::CanFrame&) noexcept override { return Status::would_block; }
-  [[nodiscard]] Status set_filters(const hal::CanFilter*, std::size_t n) noexcept override {
-    return n <= hal::kMaxFilters ? Status::ok : Status::invalid_argument;
-  }
-  [[nodiscard]] std::uint64_t now_us() const noexcept override { return 0; }
-  [[nodiscard]] hal::BusCounters counters() const noexcept override { return {}; }
+inline constexpr std::uintptr_t kUart0Base = 0x40004000U;  ///< NVIC lines 0 (RX) and 1 (TX) on mps2-an500
+inline constexpr std::uintptr_t kUart1Base = 0x40005000U;  ///< NVIC lines 2 (RX) and 3 (TX)
+/// The fastest divider the CMSDK UART allows: 25 MHz / 16 = 1.5625 Mbit/s (qemu moves the bytes as fast as
+/// its character device takes them; a real line at this rate carries about 9 800 SLCAN actuator lines/s).
+inline constexpr std::uint32_t kUartBaudDiv = 16;
+
+/// UART0 and the SLCAN bus over it.
+struct BoardCan {
+  CmsdkUart uart{kUart0Base, 0, 1, kUartBaudDiv};
+  hal::slcan::SlcanBus bus{uart};
 };
 
 }  // namespace svfc::board

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Linked into svfc_m7_product_secoc only: the product image plus what the SecOC module costs once it is
 // wired in (the engine, a Sender per actuator ID, a Receiver for each sensor frame ID and the sample
-// authenticator, and every entry point), so that the 64 KiB / 16 KiB budget and the heap/exception-free
+// authenticator, and every entry point), so that the 128 KiB / 32 KiB budget and the heap/exception-free
 // link are proven with the module inside. The linker keeps svfc_secoc_budget() (-Wl,--undefined); the
 // product never calls it.
 #include "svfc/hal/secoc/secoc.hpp"

@@ -36,6 +36,7 @@ SECTIONS
   } > RAM
   .stack (NOLOAD) : {
     . = ALIGN(8);
+    _sstack = .;
     . = . + _stack_size;
     _estack = .;
   } > RAM

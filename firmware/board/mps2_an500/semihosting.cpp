@@ -3,6 +3,9 @@
 
 namespace svfc::board {
 namespace {
+constexpr int kSysOpen = 0x01;
+constexpr int kSysWrite = 0x05;
+constexpr int kSysRead = 0x06;
 constexpr int kSysWrite0 = 0x04;
 constexpr int kSysExit = 0x18;
 constexpr std::uint32_t kAdpStoppedApplicationExit = 0x20026;
@@ -17,6 +20,26 @@ int call(int op, const void* arg) noexcept {
 }  // namespace
 
 void semihost_write(const char* s) noexcept { (void)call(kSysWrite0, s); }
+
+int semihost_open(const char* path, bool write) noexcept {
+  std::size_t len = 0;
+  while (path[len] != '\0') ++len;
+  // Modes (ARM semihosting): 1 "rb", 5 "wb".
+  const std::uintptr_t args[3] = {reinterpret_cast<std::uintptr_t>(path), write ? 5U : 1U, len};
+  return call(kSysOpen, args);
+}
+
+std::size_t semihost_read(int handle, void* dst, std::size_t n) noexcept {
+  const std::uintptr_t args[3] = {static_cast<std::uintptr_t>(handle), reinterpret_cast<std::uintptr_t>(dst), n};
+  const auto left = static_cast<std::size_t>(call(kSysRead, args));  // the bytes not read
+  return left <= n ? n - left : 0;
+}
+
+std::size_t semihost_write_bytes(int handle, const void* src, std::size_t n) noexcept {
+  const std::uintptr_t args[3] = {static_cast<std::uintptr_t>(handle), reinterpret_cast<std::uintptr_t>(src), n};
+  const auto left = static_cast<std::size_t>(call(kSysWrite, args));  // the bytes not written
+  return left <= n ? n - left : 0;
+}
 
 void semihost_write_int(long v) noexcept {
   char buf[24];

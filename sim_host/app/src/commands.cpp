@@ -306,6 +306,7 @@ struct HilCommand {
   std::optional<double> keepalive_ms, status_ms;
   std::vector<std::string> faults;
   std::string firmware_emulator;
+  std::string target = "host";
   bool no_candump = false;
 };
 
@@ -315,6 +316,12 @@ void add_hil_options(CLI::App& app, HilCommand& h) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--firmware", h.opt.firmware_path, "svfc binary (default: the one built next to svsim)");
+  app.add_option("--target", h.target,
+                 "host: svfc as a process (the default) | m7: the Cortex-M7 image --firmware (svfc_m7_pil.elf) under "
+                 "qemu-system-arm -M mps2-an500, its CAN path SLCAN through Linux's slcan driver (lockstep, float; "
+                 "docs/pil.md)")
+      ->check(CLI::IsMember({"host", "m7"}))
+      ->capture_default_str();
   app.add_option("--firmware-emulator", h.firmware_emulator,
                  "Run the --firmware binary under this emulator, a command line split at spaces (e.g. "
                  "'qemu-aarch64-static -L /usr/aarch64-linux-gnu' for the aarch64 svfc); svfc then gets "
@@ -371,9 +378,65 @@ std::string find_program(const std::string& name) {
   return {};
 }
 
+/// The M7 image's closing line on its console ("svfc-m7: steps N, stack high-water B bytes; ..."), whole and
+/// the stack figure alone.
+nlohmann::json board_report(const std::string& console_path) {
+  std::ifstream in(console_path);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (line.rfind("svfc-m7: steps ", 0) == 0) last = line;
+  }
+  nlohmann::json j{{"console", console_path}, {"report", last}};
+  const std::size_t at = last.find("stack high-water ");
+  if (at != std::string::npos) j["stack_high_water_bytes"] = std::stol(last.substr(at + 17));
+  return j;
+}
+
+/// --target m7: what the board needs, and a configuration the image carries (before any output exists).
+void check_board(HilCommand& h, const RunCommand& rc, const SimConfig& cfg) {
+  h.opt.board_m7 = true;
+  if (h.opt.firmware_path.empty()) {
+    throw ConfigError(
+        "--target m7: name the image with --firmware (build/cortex-m7/firmware/board/mps2_an500/"
+        "svfc_m7_pil.elf)");
+  }
+  if (!h.firmware_emulator.empty())
+    throw ConfigError("--firmware-emulator: not with --target m7 (qemu-system-arm runs it)");
+  h.opt.board_qemu = find_program("qemu-system-arm");
+  if (h.opt.board_qemu.empty()) {
+    throw ConfigError(
+        "--target m7: qemu-system-arm is not on PATH (Debian's qemu-system-arm; bash scripts/setup.sh all)");
+  }
+  if (h.timing != "lockstep") throw ConfigError("--timing: the M7 image flies in lockstep only (--target m7)");
+  if (rc.scalar != "float")
+    throw ConfigError("--scalar: the M7 image computes in float: add --scalar float (--target m7)");
+  if (rc.can_fd) throw ConfigError("--can-fd: SLCAN carries classic frames only (--target m7)");
+  if (!rc.auth_key.empty())
+    throw ConfigError("--auth-key: the M7 processor-in-the-loop image speaks plain frames (--target m7)");
+  if (h.opt.spin) throw ConfigError("--spin: not with --target m7 (the board paces its own UART)");
+  // The image carries the firmware's default configuration (the paper's controller, node and reference):
+  // a run whose firmware keys differ would compare the plant against another controller.
+  const svfc::config::FirmwareConfig image{};
+  for (const auto& k : svfc::config::firmware_registry().keys()) {
+    if (k.name == "model.inertia") continue;  // (travels as the vehicle.j* values, which are compared)
+    const std::string want = k.get(cfg.firmware), has = k.get(image);
+    if (want != has) {
+      throw ConfigError("--target m7: the image is built with the default firmware configuration, this run sets " +
+                        k.name + " = " + want + " (the image has " + has +
+                        "): the paper profile's scenarios only (docs/pil.md)");
+    }
+  }
+}
+
 /// --firmware and --firmware-emulator: what they name exists and can run (before any output exists).
 void check_firmware(HilCommand& h) {
-  if (!h.opt.firmware_path.empty() && !is_executable_file(h.opt.firmware_path)) {
+  if (h.target == "m7") {
+    std::error_code ec;
+    if (!h.opt.firmware_path.empty() && (!std::filesystem::is_regular_file(h.opt.firmware_path, ec) ||
+                                         ::access(h.opt.firmware_path.c_str(), R_OK) != 0)) {
+      throw ConfigError("--firmware: '" + h.opt.firmware_path + "' is not a readable image file (--target m7)");
+    }
+  } else if (!h.opt.firmware_path.empty() && !is_executable_file(h.opt.firmware_path)) {
     throw ConfigError("--firmware: '" + h.opt.firmware_path + "' is not an executable file");
   }
   std::istringstream words(h.firmware_emulator);
@@ -434,14 +497,17 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
                       " (two pollers on one CPU keep each other from answering)");
   }
   check_firmware(h);
+  if (h.target == "m7") check_board(h, rc, cfg);
   check_bus_carries(cfg, !rc.auth_key.empty());
   make_out_dir(rc.out_dir);
   if (!h.no_candump) h.opt.candump_path = rc.out_dir + "/candump.log";
+  if (h.opt.board_m7) h.opt.board_console_path = rc.out_dir + "/board.log";
   // Before the trace writer's thread starts, so that it runs at the same priority.
   if (h.opt.rt_priority) (void)enter_realtime_priority();
   nlohmann::json prov = provenance(rc, m, cfg);
   prov["firmware"] = {{"path", h.opt.firmware_path.empty() ? "(next to svsim)" : h.opt.firmware_path},
-                      {"emulator", h.opt.firmware_emulator}};
+                      {"emulator", h.opt.firmware_emulator},
+                      {"target", h.target}};
   TraceOutput trace(rc);
   RunSummary s;
   try {
@@ -452,6 +518,7 @@ int cmd_hil(const RunCommand& rc, HilCommand& h, const ModelOptions& m) {
   }
   s.extra["outcome"] = "completed";
   s.extra["provenance"] = prov;
+  if (h.opt.board_m7) s.extra["board"] = board_report(h.opt.board_console_path);
   write_outputs(rc, s, trace.path());
   return kExitOk;
 }

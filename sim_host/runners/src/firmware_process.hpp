@@ -6,6 +6,7 @@
 
 #include <sys/types.h>
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -15,8 +16,24 @@
 
 namespace svsim {
 
+/// A Cortex-M7 image under qemu-system-arm -M mps2-an500 (svsim hil --target m7, docs/pil.md): its UART0 speaks
+/// SLCAN on a pseudo-terminal that this process hands to Linux's slcan driver (a CAN interface, canN on Linux 6.1, as
+/// slcand does: the open commands, then the N_SLCAN line discipline); the lockstep messages travel through semihosting,
+/// as byte streams over two FIFOs in qemu's working directory.
+struct BoardOptions {
+  std::string image;                     ///< The .elf (svfc_m7_pil.elf).
+  std::string qemu = "qemu-system-arm";  ///< A path (svsim resolved it on PATH).
+  std::string console_path;              ///< Where the image's semihosting console goes (its figures at the end).
+  double start_timeout_s = 60.0;         ///< qemu's start: its pseudo-terminal and the lockstep connection.
+};
+
 class FirmwareProcess {
  public:
+  /// Start the board: qemu with the image, the lockstep connection accepted, the SLCAN line discipline on
+  /// its UART0 and the interface up. Throws BusError (no slcan driver, no permission) or DeadPeerError
+  /// (qemu ended or did not connect in time).
+  static std::unique_ptr<FirmwareProcess> start_board(const BoardOptions& b);
+
   /// Start `args` (args[0] the binary), under `emulator` when it is not empty (its program and arguments go
   /// first: e.g. qemu-aarch64-static -L /usr/aarch64-linux-gnu); with `lockstep`, a socket pair is created and
   /// svfc gets --sync-fd.
@@ -44,8 +61,11 @@ class FirmwareProcess {
   [[nodiscard]] bool alive();
   [[nodiscard]] std::string describe() const { return how_; }
   [[nodiscard]] const std::string& path() const { return path_; }
+  /// The board's CAN interface (its name from the slcan driver); empty for svfc.
+  [[nodiscard]] const std::string& can_interface() const { return can_ifname_; }
 
  private:
+  FirmwareProcess() = default;
   bool read_ack(svfc::app::LockstepAck& a, long step, int flags);
   void record(int status);
   std::string wait_exit(double timeout_s);
@@ -54,6 +74,14 @@ class FirmwareProcess {
   int exit_code_ = -1;
   std::string how_ = "still running";
   std::string path_;
+  // The board (start_board): the side channel is a byte stream, an acknowledgement arrives in pieces.
+  bool stream_ = false;
+  svfc::app::LockstepAck ack_buf_{};
+  std::size_t ack_have_ = 0;
+  int pty_ = -1;      ///< The UART0 pseudo-terminal with the SLCAN line discipline (closing it removes the interface).
+  int tick_fd_ = -1;  ///< The board's tick FIFO (written); sync_ is its acknowledgement FIFO (read).
+  std::string can_ifname_;
+  std::string tmp_dir_;
 };
 
 }  // namespace svsim

@@ -168,13 +168,8 @@ class HilSession {
         auth_(opt.auth, opt.can_fd),
         reference_(cfg.firmware.reference),
         summary_(sc.name, loop_.dt()) {
-    open_bus(bus_, opt.ifname, opt.can_fd);
-    if (opt.inject_every_steps > 0 || has_babble()) open_bus(injector_, opt.ifname, opt.can_fd);
-    epoch_ = std::floor(wall_s());
-    if (!opt.candump_path.empty()) {
-      log_ = std::make_unique<CandumpLog>(opt.candump_path, opt.ifname, epoch_);
-      if (!log_->ok()) throw std::runtime_error("cannot write " + opt.candump_path);
-    }
+    // The board's interface exists once the board runs (run()); svfc's is there already.
+    if (!opt.board_m7) open_buses(opt.ifname);
     reference_.set_table(cfg.firmware.table_rows.data(), cfg.firmware.table_rows.size());
     summary_.set_travel(loop_.travel_rad());
     set_final_window(summary_, static_cast<double>(loop_.steps()) * loop_.dt());
@@ -184,6 +179,19 @@ class HilSession {
   }
 
   RunSummary run() {
+    if (opt_.board_m7) {
+      BoardOptions b;
+      b.image = opt_.firmware_path;
+      b.qemu = opt_.board_qemu;
+      b.console_path = opt_.board_console_path;
+      b.start_timeout_s = std::max(60.0, opt_.peer_timeout_s);
+      const std::unique_ptr<FirmwareProcess> board = FirmwareProcess::start_board(b);
+      open_buses(board->can_interface());
+      const std::uint64_t t0 = mono_ns();
+      run_lockstep(*board);
+      wall_s_ = static_cast<double>(mono_ns() - t0) * 1e-9;
+      return summarize();
+    }
     std::vector<std::string> args{opt_.firmware_path.empty() ? default_firmware() : opt_.firmware_path,
                                   "--can",
                                   opt_.ifname,
@@ -214,6 +222,18 @@ class HilSession {
   }
 
  private:
+  /// The simulator's sockets on `ifname`, and the candump log of it.
+  void open_buses(const std::string& ifname) {
+    ifname_ = ifname;
+    open_bus(bus_, ifname, opt_.can_fd);
+    if (opt_.inject_every_steps > 0 || has_babble()) open_bus(injector_, ifname, opt_.can_fd);
+    epoch_ = std::floor(wall_s());
+    if (!opt_.candump_path.empty()) {
+      log_ = std::make_unique<CandumpLog>(opt_.candump_path, ifname, epoch_);
+      if (!log_->ok()) throw std::runtime_error("cannot write " + opt_.candump_path);
+    }
+  }
+
   [[nodiscard]] bool has_babble() const {
     return std::any_of(opt_.faults.begin(), opt_.faults.end(),
                        [](const FaultSpec& s) { return s.kind == FaultKind::babble; });
@@ -563,7 +583,7 @@ class HilSession {
     }
     if (!up) {
       throw DeadPeerError("the firmware sent no status frame within " + number_text(opt_.peer_timeout_s) + " s on " +
-                          opt_.ifname);
+                          ifname_);
     }
     last_status_ns_ = mono_ns();
     // Each period: the commands that arrived since the last sample (the firmware answers a sample at once,
@@ -632,7 +652,7 @@ class HilSession {
     const double steps_per_s = wall_s_ > 0 ? static_cast<double>(steps) / wall_s_ : 0.0;
     nlohmann::json can = meter_.json(duration, opt_.bitrate_bit_s, opt_.data_bitrate_bit_s);
     can["mode"] = opt_.timing == Timing::lockstep ? "lockstep" : "realtime";
-    can["interface"] = opt_.ifname;
+    can["interface"] = ifname_;
     can["injected_malformed"] = acc_.malformed_sent;
     can["actuator_nodes"] = {{"accepted", nc.accepted},
                              {"keepalives", nc.keepalives},
@@ -700,8 +720,8 @@ class HilSession {
     std::ostringstream tx;
     tx.setf(std::ios::fixed);
     tx.precision(2);
-    tx << "  CAN traffic on " << opt_.ifname << " (" << (opt_.timing == Timing::lockstep ? "lockstep" : "realtime")
-       << ", " << opt_.bitrate_bit_s / 1e3 << " kbit/s nominal" << (opt_.can_fd ? ", CAN FD" : "")
+    tx << "  CAN traffic on " << ifname_ << " (" << (opt_.timing == Timing::lockstep ? "lockstep" : "realtime") << ", "
+       << opt_.bitrate_bit_s / 1e3 << " kbit/s nominal" << (opt_.can_fd ? ", CAN FD" : "")
        << (auth_.on() ? ", authenticated frames" : "") << ")\n"
        << meter_.table(duration, opt_.bitrate_bit_s, opt_.data_bitrate_bit_s) << "    foreign frames      "
        << acc_.foreign_sent << " (" << acc_.malformed_sent << " malformed); rejected by the actuator nodes "
@@ -748,6 +768,8 @@ class HilSession {
   svfc::core::ReferenceGenerator<double> reference_;
   SummaryBuilder summary_;
   double epoch_ = 0.0, wall_s_ = 0.0;
+  std::string
+      ifname_;  ///< The interface the simulator speaks on (the board's, named by the slcan driver, or opt_.ifname).
   std::string report_path_;
   nlohmann::json realtime_report_;
 

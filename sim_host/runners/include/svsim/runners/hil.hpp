@@ -27,6 +27,12 @@ struct HilOptions {
   /// qemu-aarch64-static. svfc then gets --can-rx-options optional: qemu-user does not translate the CAN
   /// socket's receive-side options (svfc/hal/socketcan_bus.hpp).
   std::vector<std::string> firmware_emulator;
+  /// The firmware is the Cortex-M7 processor-in-the-loop image (firmware_path, svfc_m7_pil.elf) under qemu
+  /// (board_qemu, a path): its CAN path is SLCAN through Linux's slcan driver, whose interface replaces
+  /// `ifname`; lockstep only (docs/pil.md).
+  bool board_m7 = false;
+  std::string board_qemu = "qemu-system-arm";
+  std::string board_console_path;  ///< The image's semihosting console (its figures at the end).
   Timing timing = Timing::lockstep;
   double duration_s = 10.0;
   std::string scalar = "double";

@@ -15,10 +15,14 @@
 // process has a CPU of its own (refused with fewer than 2; docs/performance.md). Start: svfc sends a ready
 // acknowledgement (step = kLockstepReady) once its bus socket is open. End: svsim sends LockstepEnd; an end of the
 // channel without it means the peer died (svfc exits 5). The acknowledgement also carries the controller's internals
-// for the trace (telemetry the bus never sees). Plain structs, fixed size, host byte order.
+// for the trace (telemetry the bus never sees). Plain structs, fixed size, little-endian, their layout pinned
+// below: the same bytes on x86-64, aarch64 and the Cortex-M7, whose processor-in-the-loop image speaks them
+// over a UART (a byte stream: a message is read as its first 8 bytes, magic and kind, then the rest of its kind).
 #pragma once
 
+#if defined(__linux__)
 #include <sched.h>
+#endif
 
 #include <cstddef>
 #include <cstdint>
@@ -33,6 +37,7 @@ inline constexpr std::uint32_t kLockstepMagic = 0x53564643;  // "SVFC"
 inline constexpr std::uint32_t kLockstepReady = 0xFFFFFFFFU;
 /// --spin: how long a side polls the channel (recv MSG_DONTWAIT in a loop) before it blocks.
 inline constexpr std::uint64_t kLockstepSpin_ns = 2'000'000;
+#if defined(__linux__)
 /// The CPUs the calling thread may run on (sched_getaffinity); --spin needs 2: a poller that shares its only CPU
 /// with its peer keeps the peer from answering.
 [[nodiscard]] inline int usable_cpus() noexcept {
@@ -41,6 +46,7 @@ inline constexpr std::uint64_t kLockstepSpin_ns = 2'000'000;
   if (sched_getaffinity(0, sizeof set, &set) != 0) return 1;
   return CPU_COUNT(&set);
 }
+#endif
 inline constexpr std::size_t kMaxTickFrames = 64;  ///< Frames the simulator may put on the bus in one step.
 inline constexpr std::size_t kMaxAckFrames = 16;   ///< Frames the firmware may put on the bus in one step.
 
@@ -101,5 +107,14 @@ struct LockstepEnd {
   std::uint32_t magic = kLockstepMagic;
   LockstepKind kind = LockstepKind::end;
 };
+
+// The wire layout, the same on every target (a byte stream carries these structs as they are).
+static_assert(sizeof(FrameTag) == 12 && alignof(FrameTag) == 4);
+static_assert(sizeof(LockstepTick) == 16 + kMaxTickFrames * 12 && offsetof(LockstepTick, tag) == 16);
+static_assert(offsetof(LockstepAck, tag) == 24 && offsetof(LockstepAck, rx_rejected) == 216);
+static_assert(offsetof(LockstepAck, tau) == 224 && offsetof(LockstepAck, x1r) == 368 && sizeof(LockstepAck) == 392);
+static_assert(sizeof(LockstepEnd) == 8);
+/// Bytes that open every message: magic and kind.
+inline constexpr std::size_t kLockstepHeaderBytes = 8;
 
 }  // namespace svfc::app
