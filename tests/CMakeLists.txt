@@ -45,17 +45,21 @@ if(NOT SVFC_SANITIZE)
   target_include_directories(firmware_no_alloc_tests PRIVATE support)
 endif()
 
-svfc_test(closed_loop_tests LABEL closed_loop
-  SOURCES sim_host/closed_loop_test.cpp
-  LIBS svsim_runners svsim_app)
+# The closed-loop suites: host builds (a cross build's test preset runs the unit tests; the closed loop on aarch64
+# is the aarch64 svfc against svsim over vcan, tests/scripts/aarch64_hil_test.sh).
+if(NOT CMAKE_CROSSCOMPILING)
+  svfc_test(closed_loop_tests LABEL closed_loop
+    SOURCES sim_host/closed_loop_test.cpp
+    LIBS svsim_runners svsim_app)
 
-svfc_test(flight_tests LABEL closed_loop
-  SOURCES sim_host/flight_test.cpp
-  LIBS svsim_runners svsim_scenarios)
+  svfc_test(flight_tests LABEL closed_loop
+    SOURCES sim_host/flight_test.cpp
+    LIBS svsim_runners svsim_scenarios)
 
-svfc_test(campaign_tests LABEL closed_loop
-  SOURCES sim_host/campaign_test.cpp
-  LIBS svsim_campaign)
+  svfc_test(campaign_tests LABEL closed_loop
+    SOURCES sim_host/campaign_test.cpp
+    LIBS svsim_campaign)
+endif()
 # The command-line campaign tests start svsim from bash: host builds only (a cross-built svsim needs the
 # emulator, which these scripts do not put in front of it; the campaign engine itself runs in campaign_tests).
 if(NOT CMAKE_CROSSCOMPILING)
@@ -113,12 +117,15 @@ svfc_test(hal_socketcan_unit_tests LABEL unit
   SOURCES hal/socketcan_errno_test.cpp
   LIBS svfc_hal_socketcan)
 
-# Host-in-the-loop over real vcan: label hil, run inside the VM by scripts/test.sh.
-svfc_test(hil_tests LABEL hil
-  SOURCES sim_host/hil_test.cpp hal/socketcan_test.cpp
-  LIBS svsim_app svfc_hal_socketcan svfc_can_protocol)
-target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>" SVFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(hil_tests svfc)
+# Host-in-the-loop over real vcan: label hil, run inside the VM by scripts/test.sh from host-release (and the
+# coverage presets); not built under the sanitizers or for a cross target, whose presets never run label hil.
+if(NOT SVFC_SANITIZE AND NOT CMAKE_CROSSCOMPILING)
+  svfc_test(hil_tests LABEL hil
+    SOURCES sim_host/hil_test.cpp hal/socketcan_test.cpp
+    LIBS svsim_app svfc_hal_socketcan svfc_can_protocol)
+  target_compile_definitions(hil_tests PRIVATE SVFC_BIN_PATH="$<TARGET_FILE:svfc>" SVFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(hil_tests svfc)
+endif()
 
 svfc_test(firmware_app_tests LABEL unit
   SOURCES firmware/control_node_test.cpp firmware/control_node_modes_test.cpp firmware/coasting_test.cpp firmware/actuator_failure_test.cpp
@@ -147,7 +154,8 @@ endif()
 add_test(NAME layering_includes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh)
 set_tests_properties(layering_includes PROPERTIES LABELS unit)
 
-# The fuzz targets' harnesses replay their seed corpora once under this preset (the fuzz preset fuzzes them).
-if(NOT CMAKE_CROSSCOMPILING)
+# The fuzz targets' harnesses replay their seed corpora once under this preset (the fuzz preset fuzzes them,
+# from the same corpora, under ASan + UBSan: so not under the sanitizers here, where the replay would repeat it).
+if(NOT CMAKE_CROSSCOMPILING AND NOT SVFC_SANITIZE)
   add_subdirectory(fuzz)
 endif()

@@ -3,8 +3,9 @@
 #   fuzz preset (SVFC_FUZZ, clang): fuzz_NAME, instrumented for libFuzzer with ASan + UBSan; ctest runs each
 #     for SVFC_FUZZ_SECONDS from its seed corpus corpus/NAME (label fuzz) through run_target.sh, and
 #     scripts/fuzz.sh runs them long.
-#   every other host preset: fuzz_replay_NAME, the same harness with a plain main (replay_main.cpp) that runs
-#     each seed once under the preset's own checks (host-asan: ASan + UBSan), label unit; and
+#   the other unsanitized host presets: fuzz_replay_NAME, the same harness with a plain main (replay_main.cpp) that runs
+#     each seed once under the preset's own checks, label unit (not under host-asan: the fuzz preset runs the
+#     corpora under ASan + UBSan already); and
 #     svfc_fuzz_corpus, which writes the seed corpora and dictionaries (the test fuzz_corpus_current checks
 #     that the committed ones are what it writes).
 set(SVFC_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs under ctest (fuzz preset)")
