@@ -35,7 +35,7 @@ svfc_m7_image(svfc_m7_product_secured product.ld product_main.cpp cmsdk_uart.cpp
 target_link_libraries(svfc_m7_product_secured PRIVATE svfc::can_protocol svfc::can_secured svfc::secoc svfc::hal_slcan)
 target_compile_definitions(svfc_m7_product_secured PRIVATE SVFC_PRODUCT_SECURED=1)
 # Processor in the loop: the product's node, bus and drivers in the lockstep loop of svsim hil --target m7
-# (the tick and acknowledgement on UART1; docs/pil.md).
+# (the tick and acknowledgement over semihosting; docs/pil.md).
 svfc_m7_image(svfc_m7_pil product.ld product_main.cpp cmsdk_uart.cpp)
 target_link_libraries(svfc_m7_pil PRIVATE svfc::can_protocol svfc::can_secured svfc::secoc svfc::hal_slcan
   svfc::lockstep)

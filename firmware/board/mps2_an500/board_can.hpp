@@ -15,7 +15,6 @@
 namespace svfc::board {
 
 inline constexpr std::uintptr_t kUart0Base = 0x40004000U;  ///< NVIC lines 0 (RX) and 1 (TX) on mps2-an500
-inline constexpr std::uintptr_t kUart1Base = 0x40005000U;  ///< NVIC lines 2 (RX) and 3 (TX)
 /// The fastest divider the CMSDK UART allows: 25 MHz / 16 = 1.5625 Mbit/s (qemu moves the bytes as fast as
 /// its character device takes them; a real line at this rate carries about 9 800 SLCAN actuator lines/s).
 inline constexpr std::uint32_t kUartBaudDiv = 16;

@@ -37,15 +37,13 @@ extern "C" [[noreturn]] void Fault_Handler() {
 extern "C" void Default_Handler() {}
 
 using Handler = void (*)();
-// The interrupts the images use: SysTick and the UARTs of the CAN path and the lockstep channel (qemu's
-// mps2-an500: UART0 RX/TX on NVIC lines 0/1, UART1 on 2/3); the product images define their handlers.
+// The interrupts the images use: SysTick and the CAN path's UART (qemu's mps2-an500: UART0 RX/TX on NVIC lines
+// 0/1); the product images define their handlers.
 extern "C" void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
 extern "C" void UART0RX_Handler() __attribute__((weak, alias("Default_Handler")));
 extern "C" void UART0TX_Handler() __attribute__((weak, alias("Default_Handler")));
-extern "C" void UART1RX_Handler() __attribute__((weak, alias("Default_Handler")));
-extern "C" void UART1TX_Handler() __attribute__((weak, alias("Default_Handler")));
 
-__attribute__((section(".isr_vector"), used)) const Handler kVectorTable[16 + 4] = {
+__attribute__((section(".isr_vector"), used)) const Handler kVectorTable[16 + 2] = {
     reinterpret_cast<Handler>(_estack),
     Reset_Handler,
     Fault_Handler,  // NMI
@@ -64,8 +62,6 @@ __attribute__((section(".isr_vector"), used)) const Handler kVectorTable[16 + 4]
     SysTick_Handler,
     UART0RX_Handler,  // IRQ 0
     UART0TX_Handler,  // IRQ 1
-    UART1RX_Handler,  // IRQ 2
-    UART1TX_Handler,  // IRQ 3
 };
 
 // Run-time hooks the toolchain libraries would otherwise bring in with their dependencies (printf,

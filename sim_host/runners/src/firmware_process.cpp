@@ -93,7 +93,7 @@ void FirmwareProcess::send_tick(const svfc::app::LockstepTick& t) {
   // Only the named tags travel: the message is cut after the last valid one.
   const std::size_t size = offsetof(svfc::app::LockstepTick, tag) + t.frames * sizeof(svfc::app::FrameTag);
   if (stream_) {
-    // A byte stream: the whole message, however many sends it takes (the board reads it at its UART's pace).
+    // A byte stream (the board's FIFO): the whole message, however many writes it takes.
     const auto* p = reinterpret_cast<const char*>(&t);
     std::size_t sent = 0;
     while (sent < size) {
